@@ -4,12 +4,29 @@ the code generators read.
 Every controller of the library (linear H-infinity, Theorem 6.3 (6.23), the Ch. 5 / Ch. 7
 HJI regulators, a bare HJI solution of a spec) is reduced to
 
-.. math::  z = [s, \eta], \qquad \eta' = F \eta + G s, \qquad u = p(z), \qquad V = q(z),
+.. math::  z = [s, \eta], \qquad \eta' = F \eta + G s + h(z), \qquad u = p(z),
+           \qquad V = q(z),
 
 with ``s`` the measurement vector (first entry ``y - y_ref`` for the set-point regulators),
-``eta`` the controller's own states (integrator / internal model), ``p`` the control law and
-``q`` (HJI results only) the value function, both polynomials given as
+``eta`` the controller's own states (integrator / internal model / observer state), ``p`` the
+control law, ``h`` the polynomial part of the state field (output-feedback controllers only)
+and ``q`` (HJI results only) the value function, all polynomials given as
 ``(exponents (K, n_z), coefficients (K, n_out))``.
+
+Output-feedback controllers (format 2, measurement ``"sensors"``) read the arm's sensors:
+``s = y_sensors - r * reference_gain`` (``reference_gain`` is 1 on the angle sensors, L0 on
+a tip position in m, 0 on rates), with the sensors stored as their ``[[sensor]]`` tables:
+
+* ``"linear-output"``: the linear H-infinity regulator of
+  :func:`flexhinf.linear.measured.measured_regulator`, ``eta = [xi, x_K]``,
+  ``eta' = A_c eta + B_c s`` (``F = A_c, G = B_c``), ``u = C_c eta + D_c s`` (degree-1 terms
+  of ``p``);
+* ``"hji-output"``: the observer-based controller of
+  :func:`flexhinf.hji.arm_output_feedback.arm_observer_controller` (Isidori & Astolfi 1992),
+  ``eta = [x_hat, x_I]`` (observer state, then the tip-error integrator),
+  ``x_hat' = f(x_hat) + g(x_hat) alpha(x_hat) + G(x_hat) (s - h(x_hat))``, ``u = alpha(x_hat)``,
+  stored assembled as the polynomial ``h(z)`` (``F = G = 0``) of
+  :meth:`flexhinf.hji.output_feedback.ObserverController.polynomials`.
 
 How ``s`` is formed from the arm (``measurement``):
 
@@ -18,7 +35,8 @@ How ``s`` is formed from the arm (``measurement``):
 * ``"modal"``: ``s = M x_d`` with ``M = measurement_matrix`` (rows of the modal transform
   (6.7) ``T``) and ``x_d = [theta, delta_1..m_d, theta', delta'_1..m_d]`` the first ``m_d``
   modes of the physical state (2.10);
-* ``"state"``: the state of an HJI spec, as it is (``flexhinf hji``).
+* ``"state"``: the state of an HJI spec, as it is (``flexhinf hji``);
+* ``"sensors"``: the arm's sensors (``sensors``, in order) minus the reference (above).
 
 ``model_hash`` identifies the design model (parameters, modes, friction); a controller is
 refused on another model unless the caller says so.
@@ -33,18 +51,27 @@ from dataclasses import dataclass, field
 from typing import Any, Literal
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from .._version import __version__
 from ..exceptions import ControllerFileError, ControllerTypeError
 
-__all__ = ["FORMAT", "KINDS", "MEASUREMENTS", "ControllerData", "from_hji_result",
-           "from_regulator", "from_thm63", "model_hash"]
+__all__ = ["FORMAT", "FORMAT_V1", "KINDS", "MEASUREMENTS", "OUTPUT_KINDS", "ControllerData",
+           "from_hji_result", "from_measured", "from_observer", "from_regulator", "from_thm63",
+           "model_hash", "sensor_tables"]
 
-FORMAT = "flexhinf-controller/1"
-Kind = Literal["linear", "thm63", "hji", "hji-spec"]
-KINDS: tuple[str, ...] = ("linear", "thm63", "hji", "hji-spec")
-MeasurementKind = Literal["design", "modal", "state"]
-MEASUREMENTS: tuple[str, ...] = ("design", "modal", "state")
+#: the newest file format (output-feedback controllers); static controllers are still
+#: written as format 1 (FORMAT_V1) so that older readers keep reading them
+FORMAT = "flexhinf-controller/2"
+FORMAT_V1 = "flexhinf-controller/1"
+Kind = Literal["linear", "thm63", "hji", "hji-spec", "linear-output", "hji-output"]
+KINDS: tuple[str, ...] = ("linear", "thm63", "hji", "hji-spec", "linear-output",
+                          "hji-output")
+OUTPUT_KINDS: tuple[str, ...] = ("linear-output", "hji-output")
+MeasurementKind = Literal["design", "modal", "state", "sensors"]
+MEASUREMENTS: tuple[str, ...] = ("design", "modal", "state", "sensors")
+#: keys of a stored sensor table (those of ``[[sensor]]``)
+SENSOR_KEYS: tuple[str, ...] = ("name", "noise", "unit", "thickness", "location")
 
 UNITS = {"u": "N m (hub torque)", "e, y": "rad (tip angle minus reference)",
          "xi, eta": "rad s (integral of the tip error)"}
@@ -73,7 +100,7 @@ def model_hash(arm: Any) -> str:
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
-def _int2(name: str, a: Any, cols: int) -> np.ndarray:
+def _int2(name: str, a: Any, cols: int) -> NDArray[np.int64]:
     e = np.asarray(a)
     if e.size == 0:
         return np.zeros((0, cols), dtype=np.int64)
@@ -85,7 +112,7 @@ def _int2(name: str, a: Any, cols: int) -> np.ndarray:
     return np.ascontiguousarray(e, dtype=np.int64)
 
 
-def _float2(name: str, a: Any, shape: tuple[int, int]) -> np.ndarray:
+def _float2(name: str, a: Any, shape: tuple[int, int]) -> NDArray[np.float64]:
     c = np.asarray(a, dtype=float) if np.size(a) else np.zeros(shape)
     c = c.reshape(shape) if c.size == shape[0] * shape[1] else c
     if c.shape != shape:
@@ -136,6 +163,14 @@ class ControllerData:
     units : dict
     version : str
         flexhinf version that wrote it.
+    eta_exponents, eta_coefficients : ndarray
+        Polynomial part ``h(z)`` of ``eta'`` (K_h, n_z), (K_h, n_states); empty except for
+        the observer-based controller (``"hji-output"``).
+    reference_gain : ndarray (n_meas,)
+        ``s = y - r * reference_gain``; default: 1 on the first entry (y - y_ref).
+    sensors : tuple of dict
+        ``"sensors"`` measurement only: the sensor tables (keys of ``[[sensor]]``), one per
+        entry of s, in order.
     """
 
     kind: Kind
@@ -162,6 +197,10 @@ class ControllerData:
     settings: dict = field(default_factory=dict)
     units: dict = field(default_factory=lambda: dict(UNITS))
     version: str = __version__
+    eta_exponents: np.ndarray = field(default_factory=lambda: np.zeros((0, 0), np.int64))
+    eta_coefficients: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)))
+    reference_gain: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    sensors: tuple[dict, ...] = ()
 
     def __post_init__(self) -> None:
         if self.kind not in KINDS:
@@ -193,16 +232,94 @@ class ControllerData:
             M = _float2("measurement_matrix", self.measurement_matrix, (nm, nc))
         else:
             M = np.zeros((0, 0))
+        he = _int2("eta_exponents", self.eta_exponents, nz)
+        hc = _float2("eta_coefficients", self.eta_coefficients, (he.shape[0], ne))
+        if he.shape[0] and ne == 0:
+            raise ControllerFileError("eta_exponents: a polynomial state field needs "
+                                      "n_states >= 1")
+        rg = np.asarray(self.reference_gain, dtype=float).reshape(-1)
+        if rg.size == 0:
+            rg = np.zeros(nm)
+            rg[0] = 1.0
+        if rg.shape != (nm,) or not np.all(np.isfinite(rg)):
+            raise ControllerFileError(f"reference_gain: expected {nm} finite numbers (one per "
+                                      f"measurement entry), got {rg.size}")
+        sens = self._check_sensors(nm)
+        if (self.kind in OUTPUT_KINDS) != (self.measurement == "sensors"):
+            raise ControllerFileError(f"kind {self.kind!r} and measurement "
+                                      f"{self.measurement!r}: the output-feedback kinds "
+                                      f"{OUTPUT_KINDS} go with the 'sensors' measurement only")
         g = float(self.gamma)
         if math.isnan(g) or g <= 0:
             raise ControllerFileError(f"gamma: must be positive (inf allowed), got {g}")
         for name, val in (("u_exponents", ue), ("u_coefficients", uc), ("v_exponents", ve),
                           ("v_coefficients", vc), ("F", F), ("G", G),
-                          ("measurement_matrix", M)):
+                          ("measurement_matrix", M), ("eta_exponents", he),
+                          ("eta_coefficients", hc), ("reference_gain", rg)):
             val.setflags(write=False)
             object.__setattr__(self, name, val)
+        object.__setattr__(self, "sensors", sens)
         object.__setattr__(self, "input_names", tuple(str(s) for s in self.input_names))
         object.__setattr__(self, "control_names", tuple(str(s) for s in self.control_names))
+
+    def _check_sensors(self, nm: int) -> tuple[dict, ...]:
+        if self.measurement != "sensors":
+            if self.sensors:
+                raise ControllerFileError(f"sensors: only the 'sensors' measurement stores "
+                                          f"sensor tables, not {self.measurement!r}")
+            return ()
+        raw = self.sensors
+        if not isinstance(raw, list | tuple) or len(raw) != nm:
+            raise ControllerFileError(f"sensors: expected {nm} sensor tables (one per "
+                                      f"measurement entry), got "
+                                      f"{len(raw) if isinstance(raw, list | tuple) else raw!r}")
+        out = []
+        for k, t in enumerate(raw):
+            if not isinstance(t, dict) or set(t) - set(SENSOR_KEYS):
+                raise ControllerFileError(f"sensors[{k}]: expected a table with keys among "
+                                          f"{SENSOR_KEYS}, got {t!r}")
+            out.append({str(a): b for a, b in t.items() if b is not None})
+        from ..exceptions import ConfigError
+        from ..models.sensors import sensor_set
+
+        try:
+            sensor_set([_sensor_table(t) for t in out])
+        except ConfigError as exc:
+            raise ControllerFileError(f"sensors: {exc}") from None
+        return tuple(out)
+
+    @property
+    def is_output_feedback(self) -> bool:
+        """Whether this is an output-feedback controller of the arm's sensors (format 2)."""
+        return self.measurement == "sensors"
+
+    @property
+    def has_state_polynomial(self) -> bool:
+        """Whether ``eta'`` has a polynomial part ``h(z)``."""
+        return self.eta_exponents.shape[0] > 0
+
+    def sensor_set(self) -> Any:
+        """The stored sensors as a :class:`~flexhinf.models.sensors.SensorSet`."""
+        from ..models.sensors import sensor_set
+
+        if not self.sensors:
+            raise ControllerFileError(f"this {self.kind} controller stores no sensors")
+        return sensor_set([_sensor_table(t) for t in self.sensors])
+
+    def eta_dot(self, z: ArrayLike) -> NDArray[np.float64]:
+        """``eta' = F eta + G s + h(z)`` at points z (n_z,) or (N, n_z) (NumPy reference)."""
+        Z = np.asarray(z, dtype=float)
+        one = Z.ndim == 1
+        Z2 = np.atleast_2d(Z)
+        if Z2.shape[1] != self.n_inputs:
+            raise ControllerFileError(f"z: expected {self.n_inputs} entries per point, got "
+                                      f"{Z2.shape[1]}")
+        nm = self.n_meas
+        out = Z2[:, :nm] @ self.G.T + Z2[:, nm:] @ self.F.T
+        if self.has_state_polynomial:
+            out = out + _evaluate(self.eta_exponents, self.eta_coefficients, Z2,
+                                  self.n_inputs)
+        return out[0] if one else out
 
     @property
     def n_inputs(self) -> int:
@@ -214,18 +331,29 @@ class ControllerData:
         """Whether a value function V is included (HJI results)."""
         return self.v_exponents.shape[0] > 0
 
-    def u(self, z: Any) -> np.ndarray:
+    def u(self, z: ArrayLike) -> NDArray[np.float64]:
         """Control ``p(z)`` at points z (n_z,) or (N, n_z) (NumPy reference evaluation)."""
         return _evaluate(self.u_exponents, self.u_coefficients, z, self.n_inputs)
 
-    def V(self, z: Any) -> np.ndarray:
+    def V(self, z: ArrayLike) -> NDArray[np.float64]:
         """Value function ``q(z)`` (raises if there is none)."""
         if not self.has_value:
             raise ControllerFileError(f"this {self.kind} controller has no value function V")
         return _evaluate(self.v_exponents, self.v_coefficients, z, self.n_inputs)[..., 0]
 
 
-def _evaluate(E: np.ndarray, C: np.ndarray, z: Any, n: int) -> np.ndarray:
+def _sensor_table(t: dict) -> dict:
+    """A stored sensor table as a ``[[sensor]]`` table (the unit without its '/s')."""
+    d = dict(t)
+    if "unit" in d:
+        if d["name"] in ("tip_position", "tip_velocity"):
+            d["unit"] = str(d["unit"]).split("/")[0]
+        else:
+            del d["unit"]
+    return d
+
+
+def _evaluate(E: np.ndarray, C: np.ndarray, z: ArrayLike, n: int) -> NDArray[np.float64]:
     Z = np.asarray(z, dtype=float)
     one = Z.ndim == 1
     Z = np.atleast_2d(Z)
@@ -263,6 +391,7 @@ def from_regulator(reg: Any, *, kind: Kind | None = None, settings: dict | None 
     F, G1 = reg.internal_model
     G = np.zeros((1, nm))
     G[:, list(reg.error_rows)] = G1
+    meas: MeasurementKind
     if reg.measurement_kind == "design":
         meas, M = "design", np.zeros((0, 0))
     else:
@@ -351,3 +480,122 @@ def from_hji_result(res: Any, *, description: str = "", settings: dict | None = 
         model_hash=hashlib.sha256(desc.encode()).hexdigest()[:16],
         residuals=_residuals_hji(res), settings=dict(settings or {}),
         units={"x, u, V": "as in the spec"})
+
+
+# ------------------------------------------------------------ output feedback (format 2)
+def sensor_tables(sensors: Any) -> tuple[dict, ...]:
+    """The ``[[sensor]]`` tables of a :class:`~flexhinf.models.sensors.SensorSet`, in order
+    (``None`` options left out)."""
+    out = []
+    for s in sensors.sensors:
+        d: dict[str, Any] = {"name": s.name, "noise": float(s.noise), "unit": s.unit}
+        if s.thickness is not None:
+            d["thickness"] = float(s.thickness)
+        if s.location is not None:
+            d["location"] = float(s.location)
+        out.append(d)
+    return tuple(out)
+
+
+def _sensor_input_names(sensors: Any, gain: np.ndarray) -> list[str]:
+    return [f"{n}-r" if g != 0 else n for n, g in zip(sensors.names, gain)]
+
+
+def from_measured(reg: Any, *, settings: dict | None = None) -> ControllerData:
+    """From a linear output-feedback regulator
+    (:func:`flexhinf.linear.measured.measured_regulator`, two-Riccati synthesis).
+
+    ``z = [s, eta]`` with ``s = y_sensors - r e_ref`` and ``eta = [xi, x_K]``;
+    ``eta' = A eta + B s`` (F, G), ``u = C eta + D s`` (the degree-1 terms of p).
+    """
+    from ..linear.measured import MeasuredRegulator
+
+    if not isinstance(reg, MeasuredRegulator):
+        raise ControllerTypeError(f"reg: expected a MeasuredRegulator, got "
+                                  f"{type(reg).__name__}")
+    A, B, C, D = (np.asarray(a, dtype=float) for a in (reg.A, reg.B, reg.C, reg.D))
+    ne, p = B.shape
+    names = (tuple(_sensor_input_names(reg.sensors, reg.e_ref)) + ("xi",)
+             + tuple(f"x_K{k + 1}" for k in range(ne - 1)))
+    syn = reg.synthesis
+    arm = reg.design_arm
+    res = {"status": str(getattr(syn, "status", "")), "gamma_opt": float(syn.gamma_opt),
+           "closed_loop_norm": float(syn.closed_loop_norm),
+           "spectral_radius": float(syn.spectral_radius),
+           "max_re_closed_loop_eig": float(np.max(np.real(syn.closed_loop_eigs)))}
+    desc = (f"linear H-infinity output-feedback regulator (two-Riccati, Ch. 8) on the "
+            f"{arm.m}-mode arm linearised at the origin (2.10) "
+            f"{'with' if arm.friction else 'without'} Coulomb friction, tip-error "
+            f"integrator xi, sensors {', '.join(reg.sensors.labels)}")
+    units = {**UNITS, "s": "sensor units (" + ", ".join(reg.sensors.labels) + ") minus "
+             "r * reference_gain", "x_K": "controller states (no physical unit)"}
+    return ControllerData(
+        kind="linear-output", description=desc, input_names=names, control_names=("u",),
+        n_meas=p, n_states=ne, F=A, G=B, u_exponents=np.eye(p + ne, dtype=np.int64),
+        u_coefficients=np.concatenate([D[0], C[0]])[:, None],
+        v_exponents=np.zeros((0, p + ne), np.int64), v_coefficients=np.zeros((0, 1)),
+        gamma=float(syn.gamma), order=1, measurement="sensors",
+        measurement_matrix=np.zeros((0, 0)), design_modes=arm.m,
+        design_friction=bool(arm.friction), model_params=arm.params.to_dict(),
+        model_hash=model_hash(arm), residuals=res,
+        settings={**dict(reg.settings), **dict(settings or {})}, units=units,
+        reference_gain=np.asarray(reg.e_ref, dtype=float),
+        sensors=sensor_tables(reg.sensors))
+
+
+def from_observer(design: Any, *, settings: dict | None = None) -> ControllerData:
+    """From an observer-based controller of the arm
+    (:func:`flexhinf.hji.arm_output_feedback.arm_observer_controller` /
+    ``ch5_observer_controller``; Isidori & Astolfi 1992).
+
+    The controller the simulator runs (:attr:`ArmObserverDesign.simulator_controller`, with
+    the tip-error integrator when there is one) is stored as ``eta' = h([s, eta])``,
+    ``u = p([s, eta])`` (``p`` independent of s), ``eta`` its states (observer state
+    x_hat, then the integrator), ``s = y_sensors - r * reference_gain``.
+    """
+    from ..hji.arm_output_feedback import ArmObserverDesign
+
+    if not isinstance(design, ArmObserverDesign):
+        raise ControllerTypeError(f"design: expected an ArmObserverDesign, got "
+                                  f"{type(design).__name__}")
+    Fe, Fc, He, Hc = design.simulator_controller.polynomials()
+    ne = Fc.shape[1]
+    ny = Fe.shape[1] - ne
+    sens = design.sensors
+    if ny != len(sens):  # type: ignore[arg-type]
+        raise ControllerTypeError(f"design: the controller reads {ny} outputs, the design "
+                                  f"has {len(sens)} sensors")  # type: ignore[arg-type]
+    eta_e = np.c_[Fe[:, ne:], Fe[:, :ne]]
+    u_e = np.c_[np.zeros((He.shape[0], ny), np.int64), He]
+    oc = design.controller
+    gain = np.asarray(design.reference_gain, dtype=float)
+    xnames = [f"xhat_{n}" for n in oc.state_names]
+    xnames += [f"x_I{k + 1}" if k else "x_I" for k in range(ne - len(xnames))]
+    names = tuple(_sensor_input_names(sens, gain)) + tuple(xnames)
+    res = _residuals_hji(oc.state_feedback)
+    flt = oc.filter
+    res["filter_residual"] = {
+        "degrees": [int(d) for d in flt.residual_degrees],
+        "relative": [float(v) for v in flt.residual_relative],
+        "identity_residual": float(flt.identity_residual)}
+    res.update(observer_status=str(oc.status), coupling_ratio=float(oc.coupling.ratio),
+               gamma_opt=float(design.gamma_opt), message=str(oc.message))
+    arm = design.arm
+    desc = (f"observer-based nonlinear H-infinity controller (Isidori & Astolfi 1992, Ch. 8) "
+            f"of order {oc.order} on the {arm.m}-mode arm "
+            f"{'with' if arm.friction else 'without'} Coulomb friction in "
+            f"{design.coordinates} error coordinates"
+            f"{', tip-error integrator' if design.integral is not None else ''}; "
+            f"{design.problem.description}")
+    units = {**UNITS, "s": "sensor units (" + ", ".join(sens.labels) + ") minus r * "
+             "reference_gain", "xhat": f"{design.coordinates} error coordinates (estimate)"}
+    return ControllerData(
+        kind="hji-output", description=desc, input_names=names, control_names=("u",),
+        n_meas=ny, n_states=ne, F=np.zeros((ne, ne)), G=np.zeros((ne, ny)), u_exponents=u_e,
+        u_coefficients=Hc, v_exponents=np.zeros((0, ny + ne), np.int64),
+        v_coefficients=np.zeros((0, 1)), gamma=float(oc.gamma), order=int(oc.order),
+        measurement="sensors", measurement_matrix=np.zeros((0, 0)), design_modes=arm.m,
+        design_friction=bool(arm.friction), model_params=arm.params.to_dict(),
+        model_hash=model_hash(arm), residuals=res, settings=dict(settings or {}),
+        units=units, eta_exponents=eta_e, eta_coefficients=Fc, reference_gain=gain,
+        sensors=sensor_tables(sens))
