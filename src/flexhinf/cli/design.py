@@ -6,8 +6,15 @@ import argparse
 import math
 import sys
 import warnings
+from typing import Any
 
-from ..exceptions import ArgumentError, SeriesValidityWarning
+from ..exceptions import (
+    ArgumentError,
+    InfeasibleGammaError,
+    NotDetectableError,
+    SeriesValidityWarning,
+    SynthesisAssumptionError,
+)
 from ._common import add_config_args, dump_json, resolve_params
 
 
@@ -44,7 +51,12 @@ def register(sub: argparse._SubParsersAction) -> None:
                     f"coordinates, parametric uncertainty, gamma {DEFAULT_GAMMA_CH5:g}); "
                     "--modes >= 2: Ch. 7 formulation (modal coordinates, plant = first "
                     f"{DEFAULT_PLANT_MODES} modes, gamma = geometric mean of gamma_opt and "
-                    f"1/gamma_v); z = [{DEFAULT_WEIGHT:g} e; {DEFAULT_WEIGHT:g} xi; u].")
+                    f"1/gamma_v); z = [{DEFAULT_WEIGHT:g} e; {DEFAULT_WEIGHT:g} xi; u].  "
+                    "--feedback output designs from the [[sensor]] tables of --config only "
+                    "(linear: two-Riccati H-infinity output feedback; hji: observer-based, "
+                    "Isidori & Astolfi 1992; both with a tip-error integrator, gamma = "
+                    "--gamma-factor x the output-feedback optimum unless --gamma) and writes a "
+                    "dynamic controller (file format 2; the code has init / step(y, r, dt)).")
     add_config_args(p)
     p.add_argument("--kind", choices=("linear", "thm63", "hji"), required=True,
                    help="linear: order-1 H-infinity regulator; thm63: Theorem 6.3 (6.23); "
@@ -64,6 +76,12 @@ def register(sub: argparse._SubParsersAction) -> None:
                         "converges only for |theta'| < pi/kappa; needs --force)")
     p.add_argument("--force", action="store_true",
                    help="accept a design model with the Coulomb sigmoid")
+    p.add_argument("--feedback", choices=("state", "output"), default="state",
+                   help="state: the modal / design state is measured (default); output: only "
+                        "the sensors of the configuration's [[sensor]] tables")
+    p.add_argument("--gamma-factor", type=float, default=2.0, metavar="F",
+                   help="--feedback output without --gamma: design at F x the output-feedback "
+                        "optimum (default 2)")
     p.add_argument("--out", required=True, metavar="FILE",
                    help="controller file: .json, .npz or .mat")
     p.add_argument("--export-c", metavar="DIR", default=None, help="also write C99 code")
@@ -76,7 +94,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=run)
 
 
-def export_all(ctrl, args: argparse.Namespace) -> dict[str, list[str]]:
+def export_all(ctrl: Any, args: argparse.Namespace) -> dict[str, list[str]]:
     """Write the code requested by --export-c / --export-m / --export-py."""
     from ..export import export_c, export_matlab, export_python
 
@@ -92,7 +110,6 @@ def export_all(ctrl, args: argparse.Namespace) -> dict[str, list[str]]:
 def run(args: argparse.Namespace) -> int:
     """Execute ``flexhinf design``."""
     from ..export import save_controller
-    from ..export.design import design_controller
     from ..export.files import SUFFIXES
 
     if not args.out.lower().endswith(SUFFIXES):
@@ -101,9 +118,11 @@ def run(args: argparse.Namespace) -> int:
     params = resolve_params(args)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", SeriesValidityWarning)
-        res = design_controller(params, kind=args.kind, order=args.order, gamma=args.gamma,
-                                plant_modes=args.plant_modes, weight=args.weight,
-                                design_friction=args.design_friction, force=args.force)
+        try:
+            res = _design(params, args)
+        except (InfeasibleGammaError, NotDetectableError, SynthesisAssumptionError) as exc:
+            # the user's gamma / sensor set / weights: an input error (exit 2), same message
+            raise ArgumentError(f"{type(exc).__name__}: {exc}") from exc
     for w in caught:
         if issubclass(w.category, SeriesValidityWarning):
             print(f"flexhinf design: WARNING: {w.message}", file=sys.stderr)
@@ -125,14 +144,55 @@ def run(args: argparse.Namespace) -> int:
     print(f"  state ordering z = [s, eta]: {list(c.input_names)}")
     print(f"  control law: {c.u_exponents.shape[0]} monomial(s); model hash {c.model_hash}")
     for k in ("max_re_closed_loop_eig", "max_re_design_pole", "gamma_opt",
-              "sylvester_residual"):
+              "closed_loop_norm", "coupling_ratio", "sylvester_residual"):
         if k in c.residuals:
             print(f"  {k}: {c.residuals[k]:.4g}")
     hr = c.residuals.get("hji_residual")
     if hr:
         print(f"  HJI residual: lowest non-zero degree {hr['lowest_degree']} (expected "
               f"{hr['expected_lowest_degree']})")
+    if c.is_output_feedback:
+        from ..export.discrete import max_substep
+
+        print(f"  sensors (s = y - r * reference_gain): "
+              f"{', '.join(str(t['name']) for t in c.sensors)}; reference_gain "
+              f"{[float(g) for g in c.reference_gain]}")
+        print(f"  controller states: {c.n_states}; sampled form: RK4 substeps <= "
+              f"{max_substep(c):.3g} s")
     print(f"  written: {path}")
     for files in code.values():
         print(f"  code: {', '.join(files)}")
     return 0
+
+
+def _design(params: Any, args: argparse.Namespace) -> Any:
+    """The design of --feedback state (design_controller) or output (the config's sensors)."""
+    from ..export.design import design_controller
+
+    if args.feedback == "state":
+        return design_controller(params, kind=args.kind, order=args.order, gamma=args.gamma,
+                                 plant_modes=args.plant_modes, weight=args.weight,
+                                 design_friction=args.design_friction, force=args.force)
+    from ..export.design_output import design_output_controller
+    from ..models.sensors import load_sensors
+
+    for opt, bad in (("--plant-modes", args.plant_modes is not None),
+                     ("--design-friction", args.design_friction)):
+        if bad:
+            raise ArgumentError(f"{opt}: not an option of --feedback output (the design model "
+                                f"is the whole --modes arm, without the Coulomb sigmoid)")
+    if args.kind == "thm63":
+        raise ArgumentError("--kind thm63 is a state-feedback regulator; with --feedback "
+                            "output use --kind linear or --kind hji")
+    if not args.config:
+        raise ArgumentError("--feedback output: give the arm with --config FILE; its "
+                            "[[sensor]] tables say what is measured")
+    sensors = load_sensors(args.config)
+    if sensors is None:
+        raise ArgumentError(f"--feedback output: {args.config} declares no [[sensor]] tables; "
+                            f"add one per sensor, e.g. [[sensor]] name = \"tip_position\" "
+                            f"noise = 1e-3 (names: hub_angle, hub_velocity, tip_position, "
+                            f"tip_velocity, root_strain)")
+    return design_output_controller(params, sensors, kind=args.kind, order=args.order,
+                                    gamma=args.gamma, gamma_factor=args.gamma_factor,
+                                    weight=args.weight)

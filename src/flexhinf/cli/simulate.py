@@ -30,6 +30,11 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="saturate the hub torque at +-NM [N m] (default: none)")
     p.add_argument("--other-model", action="store_true",
                    help="run even if the arm is not the controller's design model")
+    p.add_argument("--noise-seed", type=int, default=None, metavar="SEED",
+                   help="output-feedback controllers: add the stored sensors' noise (seeded "
+                        "Gaussian samples with their [[sensor]] noise levels, joined linearly)")
+    p.add_argument("--noise-dt", type=float, default=None, metavar="S",
+                   help="sample period of the noise [s] (default 0.005)")
     p.add_argument("--format", choices=("text", "json"), default="text")
     p.add_argument("--figure", metavar="PNG", default=None,
                    help="write the tip angle and torque to a figure")
@@ -76,7 +81,8 @@ def run(args: argparse.Namespace) -> int:
     ctrl = load_controller(args.controller)
     res = step_response(ctrl, params, amplitude=args.step, t_final=args.t_final,
                         friction=not args.no_friction, torque_limit=args.torque_limit,
-                        allow_other_model=args.other_model)
+                        allow_other_model=args.other_model, noise_seed=args.noise_seed,
+                        noise_dt=args.noise_dt)
     if args.figure:
         _figure(res, args.step, args.figure)
     anim = None
@@ -87,14 +93,16 @@ def run(args: argparse.Namespace) -> int:
         d["animation"] = {"path": str(anim.path), "frames": anim.frames, "bytes": anim.bytes,
                           "deflection_scale": anim.scale}
     d.update(controller=args.controller, kind=ctrl.kind, order=ctrl.order,
-             step=args.step, simulated_modes=params.modes, friction=not args.no_friction)
+             step=args.step, simulated_modes=params.modes, friction=not args.no_friction,
+             noise_seed=args.noise_seed)
     if args.format == "json":
         print(dump_json(d))
         return 0
     m = res.metrics
     print(f"flexhinf simulate: {ctrl.kind} order-{ctrl.order} controller on the "
           f"{params.modes}-mode arm ({'with' if not args.no_friction else 'without'} "
-          f"friction), step {args.step:g} rad, {args.t_final:g} s")
+          f"friction), step {args.step:g} rad, {args.t_final:g} s"
+          + ("" if args.noise_seed is None else f", sensor noise seed {args.noise_seed}"))
     print(f"  status: {res.result.status} ({res.result.message})")
     ts = "not settled" if math.isnan(m.settling_time) else f"{m.settling_time:.3f} s"
     print(f"  final tip {d['final_tip_rad']:.5g} rad, settling time {ts}, overshoot "

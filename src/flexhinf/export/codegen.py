@@ -22,6 +22,7 @@ round-trip (``repr``) literal, and there are no powers.  Generated files:
 
 from __future__ import annotations
 
+import math
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -30,6 +31,7 @@ import numpy as np
 
 from ..exceptions import ExportError
 from .data import ControllerData
+from .discrete import max_substep
 from .files import write_atomic
 
 __all__ = ["export_c", "export_matlab", "export_python", "nested_terms"]
@@ -200,6 +202,77 @@ def _linear_rows(ctrl: ControllerData, em: _Emitter, target: str, assign: str) -
     return rows
 
 
+def _poly_rows(ctrl: ControllerData, em: _Emitter, target: str) -> list[str]:
+    """``target[r] = target[r] + h_r(z)``: the polynomial part of eta' (raw lines; the
+    temporaries are in ``em.lines`` order, each channel's before its update)."""
+    rows: list[str] = []
+    for r in range(ctrl.n_states):
+        c = ctrl.eta_coefficients[:, r]
+        if not np.any(c != 0):
+            continue
+        start = len(em.lines)
+        e = _channel(ctrl.eta_exponents, c, em)
+        rows += em.lines[start:]
+        idx = f"({r + 1})" if em.one_based else f"[{r}]"
+        rows.append(f"    {target}{idx} = {target}{idx} + {e}{em.end}")
+    return rows
+
+
+def _h_max_literal(ctrl: ControllerData) -> str | None:
+    h = max_substep(ctrl)
+    return None if math.isinf(h) else _lit(h)
+
+
+def _c_step(ctrl: ControllerData, P: str) -> list[str]:
+    """``PREFIX_init`` / ``PREFIX_step`` (module :mod:`flexhinf.export.discrete`)."""
+    nm, ns, ni = ctrl.n_meas, ctrl.n_states, ctrl.n_inputs
+    hm = _h_max_literal(ctrl)
+    nsub = ([f"    n = (int)(dt / {P.upper()}_H_MAX);",
+             f"    if ((double)n * {P.upper()}_H_MAX < dt) ++n;", "    if (n < 1) n = 1;"]
+            if hm is not None else ["    n = 1;"])
+    return [
+        f"const double {P}_reference_gain[{nm}] = {{"
+        + ", ".join(_lit(v) for v in ctrl.reference_gain) + "};", "",
+        f"void {P}_init({P}_state *st)\n{{",
+        f"    for (int i = 0; i < {ns}; ++i) st->eta[i] = 0.0;", "}", "",
+        f"void {P}_step({P}_state *st, const double *y, double r, double dt, double *u)\n{{",
+        f"    double z[{ni}], zt[{ni}], k1[{ns}], k2[{ns}], k3[{ns}], k4[{ns}], h;",
+        "    int i, j, n;",
+        f"    for (i = 0; i < {nm}; ++i) z[i] = y[i] - r * {P}_reference_gain[i];",
+        f"    for (i = 0; i < {ns}; ++i) z[{nm} + i] = st->eta[i];",
+        f"    {P}_u(z, u);", *nsub, "    h = dt / n;",
+        f"    for (i = 0; i < {nm}; ++i) zt[i] = z[i];",
+        "    for (j = 0; j < n; ++j) {",
+        f"        {P}_eta_dot(z, k1);",
+        f"        for (i = 0; i < {ns}; ++i) zt[{nm} + i] = z[{nm} + i] + 0.5 * h * k1[i];",
+        f"        {P}_eta_dot(zt, k2);",
+        f"        for (i = 0; i < {ns}; ++i) zt[{nm} + i] = z[{nm} + i] + 0.5 * h * k2[i];",
+        f"        {P}_eta_dot(zt, k3);",
+        f"        for (i = 0; i < {ns}; ++i) zt[{nm} + i] = z[{nm} + i] + h * k3[i];",
+        f"        {P}_eta_dot(zt, k4);",
+        f"        for (i = 0; i < {ns}; ++i)",
+        f"            z[{nm} + i] = z[{nm} + i] + (h / 6.0) * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i]"
+        " + k4[i]);",
+        "    }",
+        f"    for (i = 0; i < {ns}; ++i) st->eta[i] = z[{nm} + i];", "}", ""]
+
+
+def _c_step_driver(ctrl: ControllerData, P: str) -> list[str]:
+    U = P.upper()
+    return [f"/* Sampled-controller driver for {P}: reads dt, then per sample r and "
+            f"{U}_N_MEAS sensor",
+            " * readings y from stdin; prints u_k per sample with 17 significant digits. */",
+            "#include <stdio.h>", f'#include "{P}.h"', "", "int main(void)", "{",
+            f"    double y[{U}_N_MEAS], u[{U}_N_CONTROLS], r, dt;", f"    {P}_state st;",
+            "    if (scanf(\"%lf\", &dt) != 1) return 1;", f"    {P}_init(&st);",
+            "    for (;;) {", "        if (scanf(\"%lf\", &r) != 1) return 0;",
+            f"        for (int i = 0; i < {U}_N_MEAS; ++i)",
+            "            if (scanf(\"%lf\", &y[i]) != 1) return 0;",
+            f"        {P}_step(&st, y, r, dt, u);",
+            f"        for (int j = 0; j < {U}_N_CONTROLS; ++j) printf(\"%.17g \", u[j]);",
+            "        printf(\"\\n\");", "    }", "}", ""]
+
+
 def export_c(ctrl: ControllerData, out_dir: str | Path, *, prefix: str = "flexhinf"
              ) -> dict[str, Path]:
     """Write ``PREFIX.h``, ``PREFIX.c`` and ``PREFIX_driver.c`` (C99) into ``out_dir``.
@@ -229,8 +302,19 @@ def export_c(ctrl: ControllerData, out_dir: str | Path, *, prefix: str = "flexhi
     if ctrl.has_value:
         hdr += ["/* value function V(x) of the HJI solution */", f"double {P}_V(const double *x);"]
     if ctrl.n_states:
-        hdr += ["/* controller states: eta_dot = F eta + G s */",
-                f"void {P}_eta_dot(const double *x, double *eta_dot);"]
+        hm = _h_max_literal(ctrl)
+        hdr += ["/* controller states: eta_dot = F eta + G s + h(x) */",
+                f"void {P}_eta_dot(const double *x, double *eta_dot);", "",
+                "/* Sampled controller (flexhinf.export.discrete): s = y - r reference_gain,",
+                " * u_k = p([s, eta_k]) (held), eta advanced over dt by RK4 with s held, in",
+                f" * ceil(dt / {P.upper()}_H_MAX) equal substeps.  dt > 0 [s]. */"]
+        if hm is not None:
+            hdr.append(f"#define {P.upper()}_H_MAX {hm}")
+        hdr += [f"typedef struct {{ double eta[{ctrl.n_states}]; }} {P}_state;",
+                f"extern const double {P}_reference_gain[{ctrl.n_meas}];",
+                f"void {P}_init({P}_state *st);",
+                f"void {P}_step({P}_state *st, const double *y, double r, double dt, "
+                f"double *u);"]
     hdr += ["", f"#endif /* {guard} */", ""]
     src = [f"/*\n{_comment(ctrl, ' * ')}\n */", f'#include "{P}.h"', ""]
     src.append(f"const char *const {P}_input_names[{ctrl.n_inputs}] = {{"
@@ -253,7 +337,10 @@ def export_c(ctrl: ControllerData, out_dir: str | Path, *, prefix: str = "flexhi
     if ctrl.n_states:
         em = _Emitter("x", "", ";", False)
         src += [f"void {P}_eta_dot(const double *x, double *eta_dot)\n{{"]
-        src += _linear_rows(ctrl, em, "eta_dot", "=") + ["}", ""]
+        src += _linear_rows(ctrl, em, "eta_dot", "=")
+        em = _Emitter("x", "const double ", ";", False, tag="h")
+        src += _poly_rows(ctrl, em, "eta_dot") + ["}", ""]
+        src += _c_step(ctrl, P)
     drv = [f"/* Test driver for {P}: reads {P.upper()}_N_INPUTS numbers per point from stdin,",
            " * prints u (and V) per point with 17 significant digits. */",
            "#include <stdio.h>", f'#include "{P}.h"', "", "int main(void)", "{",
@@ -267,6 +354,9 @@ def export_c(ctrl: ControllerData, out_dir: str | Path, *, prefix: str = "flexhi
         drv.append(f"        printf(\"%.17g\", {P}_V(x));")
     drv += ["        printf(\"\\n\");", "    }", "}", ""]
     out = {"header": d / f"{P}.h", "source": d / f"{P}.c", "driver": d / f"{P}_driver.c"}
+    if ctrl.n_states:
+        out["step_driver"] = d / f"{P}_step_driver.c"
+        write_atomic(out["step_driver"], "\n".join(_c_step_driver(ctrl, P)).encode())
     write_atomic(out["header"], "\n".join(hdr).encode())
     write_atomic(out["source"], "\n".join(src).encode())
     write_atomic(out["driver"], "\n".join(drv).encode())
@@ -305,7 +395,10 @@ def export_matlab(ctrl: ControllerData, out_dir: str | Path, *, prefix: str = "f
         lines = [f"function eta_dot = {P}_eta_dot(x)",
                  f"%{P.upper()}_ETA_DOT  controller states: eta_dot = F eta + G s.", head,
                  f"eta_dot = zeros({ctrl.n_states}, 1);"]
-        lines += [ln.strip() for ln in _linear_rows(ctrl, em, "eta_dot", "=")] + ["end\n"]
+        lines += [ln.strip() for ln in _linear_rows(ctrl, em, "eta_dot", "=")]
+        em = _Emitter("x", "", ";", True, tag="h")
+        lines += [ln.replace("\n        ", " ...\n        ")
+                  for ln in _poly_rows(ctrl, em, "eta_dot")] + ["end\n"]
         out["eta_dot"] = write_atomic(d / f"{P}_eta_dot.m", "\n".join(lines).encode())
     return out
 
@@ -338,8 +431,43 @@ def export_python(ctrl: ControllerData, out_dir: str | Path, *, prefix: str = "f
         em = _Emitter("x", "", "", False)
         lines += ["", "", "def eta_dot(x):", '    """Controller states: eta_dot = F eta + G s."""',
                   f"    out = [0.0] * {ctrl.n_states}"]
-        lines += _linear_rows(ctrl, em, "out", "=") + ["    return out"]
+        lines += _linear_rows(ctrl, em, "out", "=")
+        em = _Emitter("x", "", "", False, tag="h")
+        lines += [_py_wrap(ln) for ln in _poly_rows(ctrl, em, "out")] + ["    return out"]
+        lines += _py_step(ctrl)
     return {"python": write_atomic(d / f"{prefix}.py", ("\n".join(lines) + "\n").encode())}
+
+
+def _py_step(ctrl: ControllerData) -> list[str]:
+    """``Controller.init`` / ``Controller.step`` (module :mod:`flexhinf.export.discrete`)."""
+    nm, ns = ctrl.n_meas, ctrl.n_states
+    hm = _h_max_literal(ctrl)
+    nsub = (["        n = int(dt / H_MAX)", "        if n * H_MAX < dt:", "            n += 1",
+             "        n = max(n, 1)"] if hm is not None else ["        n = 1"])
+    return ["", "", f"REFERENCE_GAIN = ({', '.join(_lit(v) for v in ctrl.reference_gain)},)",
+            "H_MAX = " + (hm if hm is not None else "float('inf')"), "", "",
+            "class Controller:",
+            '    """Sampled controller: s = y - r REFERENCE_GAIN, u_k = u([s, eta_k]) (held),',
+            "    eta advanced over dt by RK4 with s held, in ceil(dt / H_MAX) equal substeps",
+            '    (flexhinf.export.discrete)."""', "",
+            "    def __init__(self):", "        self.init()", "",
+            "    def init(self):", '        """Reset the state to eta = 0."""',
+            f"        self.eta = [0.0] * {ns}", "",
+            "    def step(self, y, r, dt):",
+            '        """One sample: returns u_k (list); the state advances over dt [s]."""',
+            f"        z = [y[i] - r * REFERENCE_GAIN[i] for i in range({nm})] + list(self.eta)",
+            "        uk = u(z)", *nsub, "        h = dt / n",
+            "        for _ in range(n):",
+            "            k1 = eta_dot(z)",
+            f"            k2 = eta_dot(z[:{nm}] + [z[{nm} + i] + 0.5 * h * k1[i] "
+            f"for i in range({ns})])",
+            f"            k3 = eta_dot(z[:{nm}] + [z[{nm} + i] + 0.5 * h * k2[i] "
+            f"for i in range({ns})])",
+            f"            k4 = eta_dot(z[:{nm}] + [z[{nm} + i] + h * k3[i] for i in range({ns})])",
+            f"            z = z[:{nm}] + [z[{nm} + i] + (h / 6.0) * (k1[i] + 2.0 * k2[i] "
+            f"+ 2.0 * k3[i] + k4[i])",
+            f"                         for i in range({ns})]",
+            f"        self.eta = z[{nm}:]", "        return uk"]
 
 
 def _py_wrap(line: str) -> str:

@@ -498,7 +498,7 @@ def sensor_tables(sensors: Any) -> tuple[dict, ...]:
 
 
 def _sensor_input_names(sensors: Any, gain: np.ndarray) -> list[str]:
-    return [f"{n}-r" if g != 0 else n for n, g in zip(sensors.names, gain)]
+    return [f"{n}-r" if g != 0 else n for n, g in zip(sensors.names, gain, strict=True)]
 
 
 def from_measured(reg: Any, *, settings: dict | None = None) -> ControllerData:
@@ -568,7 +568,10 @@ def from_observer(design: Any, *, settings: dict | None = None) -> ControllerDat
     eta_e = np.c_[Fe[:, ne:], Fe[:, :ne]]
     u_e = np.c_[np.zeros((He.shape[0], ny), np.int64), He]
     oc = design.controller
-    gain = np.asarray(design.reference_gain, dtype=float)
+    gain = np.array(design.reference_gain, dtype=float)
+    # the rigid-shift rows C[:, 0] in modal coordinates: exactly 0 on rate sensors, but
+    # computed through T^-1 with round-off (~1e-16); those entries are set to 0
+    gain[np.abs(gain) <= 1e-12 * max(1.0, float(np.max(np.abs(gain), initial=0.0)))] = 0.0
     xnames = [f"xhat_{n}" for n in oc.state_names]
     xnames += [f"x_I{k + 1}" if k else "x_I" for k in range(ne - len(xnames))]
     names = tuple(_sensor_input_names(sens, gain)) + tuple(xnames)

@@ -51,7 +51,8 @@ class DesignResult:
     controller : ControllerData
     design_model : str
         One sentence naming the design model and formulation.
-    formulation : {"ch5", "ch7", "thm63"}
+    formulation : {"ch5", "ch7", "thm63", "output-linear", "output-ch5", "output-ch7"}
+        (the ``output-*`` ones: :mod:`flexhinf.export.design_output`)
     plant_modes : int
         Modes in the plant (Ch. 7 / Thm 6.3; the design model's modes for Ch. 5).
     warnings : tuple of str
@@ -59,7 +60,7 @@ class DesignResult:
 
     controller: ControllerData
     design_model: str
-    formulation: Literal["ch5", "ch7", "thm63"]
+    formulation: Literal["ch5", "ch7", "thm63", "output-linear", "output-ch5", "output-ch7"]
     plant_modes: int
     warnings: tuple[str, ...]
 
@@ -161,7 +162,7 @@ def design_controller(params: ArmParameters, *, kind: DesignKind, order: int | N
         warnings.warn(msg, SeriesValidityWarning, stacklevel=2)
         notes.append("WARNING: " + msg)
     arm = ArmModel.from_params(params, modes=m, friction=bool(design_friction))
-    settings = {"kind": kind, "order": order, "weight": rho, "modes": m,
+    settings: dict[str, object] = {"kind": kind, "order": order, "weight": rho, "modes": m,
                 "design_friction": bool(design_friction)}
     fr = "with" if design_friction else "without"
     if kind == "thm63":

@@ -105,15 +105,41 @@ def sim_controller(ctrl: ControllerData, arm: ArmModel) -> ControllerForm:
     meas: Measurement
     if ctrl.measurement == "design":
         meas = design(design_arm(ctrl))
+    elif ctrl.measurement == "sensors":
+        meas = sensor_measurement(ctrl, arm)
     else:
         meas = physical(arm.n, select=_embed(ctrl.measurement_matrix, ctrl.design_modes, arm.m))
     if meas.n_meas != ctrl.n_meas:
         raise ControllerFileError(f"n_meas: the {ctrl.measurement} measurement gives "
                                   f"{meas.n_meas} entries, the controller expects {ctrl.n_meas}")
     P = pack_polynomial(ctrl.u_exponents, ctrl.u_coefficients, name="controller")
+    Q = (pack_polynomial(ctrl.eta_exponents, ctrl.eta_coefficients, n_vars=ctrl.n_inputs,
+                         name="controller state field")
+         if ctrl.has_state_polynomial else None)
+    kind = "polynomial_dynamic" if Q is not None else "regulator"
     return ControllerForm(np.array(ctrl.F), np.array(ctrl.G), np.zeros(ctrl.n_states),
-                          np.zeros(ctrl.n_meas), P, ctrl.n_meas, ctrl.n_states, "regulator",
-                          meas, meas.names)
+                          np.zeros(ctrl.n_meas), P, ctrl.n_meas, ctrl.n_states, kind,
+                          meas, meas.names, dpoly=Q)
+
+
+def sensor_measurement(ctrl: ControllerData, arm: ArmModel) -> Measurement:
+    """``s = C_s x - r * reference_gain``: the stored sensors of an output-feedback
+    controller read on the physical state of ``arm`` (its own mode shapes: the sensors
+    measure the real arm, not the design model).
+
+    Raises
+    ------
+    SimulationSetupError
+        A sensor with a feedthrough (tip acceleration), which the simulator's measurement
+        does not carry.
+    """
+    sens = ctrl.sensor_set()
+    C, D = sens.linear(arm)
+    if np.any(D):
+        raise SimulationSetupError("the simulator's measurement is C x: a sensor with a "
+                                   "torque feedthrough (tip_acceleration) cannot be simulated")
+    return physical(arm.n, select=C, e_ref=ctrl.reference_gain,
+                    names=None)
 
 
 @dataclass(frozen=True)
@@ -150,13 +176,20 @@ class StepRun:
 def step_response(ctrl: ControllerData, params: ArmParameters, *, amplitude: float,
                   t_final: float = 20.0, modes: int | None = None, friction: bool = True,
                   torque_limit: float | None = None, allow_other_model: bool = False,
-                  dt_out: float = 0.01, max_steps: int = 200_000) -> StepRun:
+                  dt_out: float = 0.01, max_steps: int = 200_000,
+                  noise_seed: int | None = None, noise_dt: float | None = None) -> StepRun:
     """Step of ``amplitude`` rad on the nonlinear arm of ``params`` under ``ctrl``.
+
+    ``noise_seed`` (output-feedback controllers only): add the stored sensors' noise
+    (``[[sensor]]`` ``noise``, seeded Gaussian samples every ``noise_dt`` s joined linearly,
+    :func:`flexhinf.sim.noise.sensor_noise`) to what the controller reads.
 
     Raises
     ------
     ModelMismatchError
         The arm is not the controller's design model and ``allow_other_model`` is False.
+    SimulationSetupError
+        ``noise_seed`` for a controller that stores no sensors.
     """
     diff = check_model(ctrl, params)
     if diff and not allow_other_model:
@@ -166,8 +199,19 @@ def step_response(ctrl: ControllerData, params: ArmParameters, *, amplitude: flo
             + " -- pass allow_other_model=True (--other-model) to run it anyway")
     arm = ArmModel.from_params(params, modes=modes, friction=friction)
     form = sim_controller(ctrl, arm)
+    noise = None
+    if noise_seed is not None:
+        if not ctrl.is_output_feedback:
+            raise SimulationSetupError(f"noise: this {ctrl.kind} controller reads no sensors "
+                                       f"(state feedback); sensor noise needs an "
+                                       f"output-feedback controller (design --feedback output)")
+        from ..sim.noise import DEFAULT_NOISE_DT, sensor_noise
+
+        noise = sensor_noise(ctrl.sensor_set(), t_final=float(t_final) + 1.0,
+                             seed=int(noise_seed),
+                             dt=DEFAULT_NOISE_DT if noise_dt is None else float(noise_dt))
     loop = ClosedLoop.build(arm, form, reference=S.step(float(amplitude)),
-                            torque_limit=torque_limit, torque_mode="saturate")
+                            torque_limit=torque_limit, torque_mode="saturate", noise=noise)
     res = simulate(loop, t_final=float(t_final), dt_out=dt_out, max_steps=max_steps)
     n = res.tip_rad.size
     if n >= 2 and np.all(np.isfinite(res.tip_rad)):

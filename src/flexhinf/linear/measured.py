@@ -68,7 +68,8 @@ class MeasuredRegulator:
 def measured_regulator(design_arm: ArmModel, sensors: object, *, weight: float = 5.0,
                        xi_weight: float | None = None, control_weight: float = 1.0,
                        disturbance_weight: float = 1.0, xi_noise: float = 1e-3,
-                       gamma_factor: float = 2.0) -> MeasuredRegulator:
+                       gamma_factor: float = 2.0, gamma: float | None = None
+                       ) -> MeasuredRegulator:
     """Design the regulator described in the module docstring.
 
     Parameters
@@ -88,13 +89,16 @@ def measured_regulator(design_arm: ArmModel, sensors: object, *, weight: float =
         ``sigma_xi`` (see the module docstring).
     gamma_factor
         Design at this multiple of the optimal level (>= 1).
+    gamma
+        Design at this level instead (must be above the output-feedback optimum;
+        ``gamma_factor`` is then ignored).
 
     Raises
     ------
     ArgumentError
         Missing tip_position, a tip_acceleration sensor, a zero noise level.
     NotDetectableError, SynthesisAssumptionError, InfeasibleGammaError
-        From the synthesis.
+        From the synthesis (InfeasibleGammaError: ``gamma`` below the optimum, named).
     """
     if not isinstance(design_arm, ArmModel):
         raise ArgumentError(f"design_arm: expected an ArmModel, got {type(design_arm).__name__}")
@@ -148,9 +152,13 @@ def measured_regulator(design_arm: ArmModel, sensors: object, *, weight: float =
     Dfull = np.zeros((3 + p + 1, nw + 1))
     Dfull[:3, nw:] = D12
     Dfull[3:, :nw] = D21
-    syn0 = hinf_output_feedback((Aa, Bfull, Cfull, Dfull), p + 1, 1)
-    syn = hinf_output_feedback((Aa, Bfull, Cfull, Dfull), p + 1, 1,
-                               gamma=gf * syn0.gamma_opt) if gf > 1.0 else syn0
+    if gamma is not None:
+        g = check_scalar("gamma", gamma, positive=True)
+        syn = hinf_output_feedback((Aa, Bfull, Cfull, Dfull), p + 1, 1, gamma=g)
+    else:
+        syn0 = hinf_output_feedback((Aa, Bfull, Cfull, Dfull), p + 1, 1)
+        syn = hinf_output_feedback((Aa, Bfull, Cfull, Dfull), p + 1, 1,
+                                   gamma=gf * syn0.gamma_opt) if gf > 1.0 else syn0
     AK, BK, CK, DK = syn.A, syn.B, syn.C, syn.D
     nk = AK.shape[0]
     # controller states eta = [xi, x_K]; input s = y_sensors - r e_ref
