@@ -561,10 +561,10 @@ def from_observer(design: Any, *, settings: dict | None = None) -> ControllerDat
     Fe, Fc, He, Hc = design.simulator_controller.polynomials()
     ne = Fc.shape[1]
     ny = Fe.shape[1] - ne
-    sens = design.sensors
-    if ny != len(sens):  # type: ignore[arg-type]
+    sens: Any = design.sensors
+    if ny != len(sens):
         raise ControllerTypeError(f"design: the controller reads {ny} outputs, the design "
-                                  f"has {len(sens)} sensors")  # type: ignore[arg-type]
+                                  f"has {len(sens)} sensors")
     eta_e = np.c_[Fe[:, ne:], Fe[:, :ne]]
     u_e = np.c_[np.zeros((He.shape[0], ny), np.int64), He]
     oc = design.controller
