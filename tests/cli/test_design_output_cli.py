@@ -125,3 +125,21 @@ def test_tutorial_section_runs(tmp_path, monkeypatch, capsys):
     assert runs[0]["noise_seed"] == 0 and runs[2]["noise_seed"] is None
     assert runs[0]["final_tip_rad"] != runs[2]["final_tip_rad"]
     assert np.isfinite(runs[2]["final_tip_rad"])
+
+
+def test_design_json_states_the_sensors(tmp_path, capsys):
+    cfg = tmp_path / "arm08.toml"
+    cfg.write_text(ARM.replace("length = 1.0", "length = 0.8")
+                   + '[[sensor]]\nname = "hub_angle"\nnoise = 1e-3\n'
+                   '[[sensor]]\nname = "tip_position"\nunit = "m"\nnoise = 1e-3\n')
+    f = tmp_path / "c.json"
+    assert main(["design", "--config", str(cfg), "--modes", "1", "--feedback", "output",
+                 "--kind", "linear", "--weight", "1", "--out", str(f), "--format",
+                 "json"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert d["feedback"] == "output" and d["kind"] == "linear-output"
+    assert [s["name"] for s in d["sensors"]] == ["hub_angle", "tip_position"]
+    # s = y - r reference_gain: 1 on the hub angle [rad], L0 = 0.8 m on the tip [m]
+    assert d["reference_gain"] == [1.0, 0.8]
+    assert d["gamma"] > d["residuals"]["gamma_opt"] > 0
+    assert load_controller(f).n_states == d["n_states"]

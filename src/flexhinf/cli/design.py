@@ -132,11 +132,18 @@ def run(args: argparse.Namespace) -> int:
     path = save_controller(c, args.out)
     code = export_all(c, args)
     if args.format == "json":
-        print(dump_json({"out": str(path), "kind": c.kind, "design_model": res.design_model,
-                         "formulation": res.formulation, "gamma": c.gamma, "order": c.order,
-                         "input_names": list(c.input_names), "model_hash": c.model_hash,
-                         "terms": int(c.u_exponents.shape[0]), "residuals": c.residuals,
-                         "warnings": list(res.warnings), "exported": code}))
+        doc: dict[str, Any] = {
+            "out": str(path), "kind": c.kind, "design_model": res.design_model,
+            "formulation": res.formulation, "gamma": c.gamma, "order": c.order,
+            "input_names": list(c.input_names), "model_hash": c.model_hash,
+            "terms": int(c.u_exponents.shape[0]), "residuals": c.residuals,
+            "warnings": list(res.warnings), "exported": code, "feedback": args.feedback}
+        if c.is_output_feedback:
+            from ..export.discrete import max_substep
+
+            doc.update(sensors=list(c.sensors), reference_gain=c.reference_gain.tolist(),
+                       n_states=c.n_states, rk4_max_substep=max_substep(c))
+        print(dump_json(doc))
         return 0
     g = "inf" if math.isinf(c.gamma) else f"{c.gamma:.6g}"
     print(f"flexhinf design: {c.kind} controller, order {c.order}, gamma = {g}")
