@@ -250,3 +250,50 @@ def test_sampled_loop_matches_continuous(designs, which):
     assert cont.result.status in ("settled", "not_settled")
     # the hold delays u by ~dt/2: the difference is O(dt) of the 0.2 rad step
     assert np.max(np.abs(np.array(tips) - tc)) < 0.01 * 0.2
+
+
+def _tiny_output_ctrl(sensors):
+    """A one-state output-feedback controller written by hand (u = -s - eta, eta' = s)."""
+    from flexhinf.export import ControllerData
+
+    n = len(sensors)
+    return ControllerData(
+        kind="linear-output", description="hand-written", input_names=tuple(
+            [t["name"] for t in sensors] + ["xi"]), control_names=("u",), n_meas=n,
+        n_states=1, F=np.zeros((1, 1)), G=np.ones((1, n)), u_exponents=np.eye(n + 1,
+                                                                          dtype=np.int64),
+        u_coefficients=-np.ones((n + 1, 1)), v_exponents=np.zeros((0, n + 1), np.int64),
+        v_coefficients=np.zeros((0, 1)), gamma=2.0, order=1, measurement="sensors",
+        measurement_matrix=np.zeros((0, 0)), design_modes=1, design_friction=False,
+        sensors=tuple(sensors))
+
+
+def test_tip_acceleration_cannot_be_simulated():
+    from flexhinf.exceptions import SimulationSetupError
+
+    c = _tiny_output_ctrl([{"name": "tip_acceleration", "noise": 1e-2}])
+    arm = ArmModel.from_params(ArmParameters(), modes=1, friction=False)
+    with pytest.raises(SimulationSetupError, match="tip_acceleration"):
+        sim_controller(c, arm)
+
+
+def test_noise_needs_an_output_feedback_controller():
+    from flexhinf.exceptions import SimulationSetupError
+    from flexhinf.export.run import step_response
+    from tests.export.test_codegen import _random_ctrl
+
+    with pytest.raises(SimulationSetupError, match="reads no sensors"):
+        step_response(_random_ctrl(), ArmParameters(), amplitude=1.0, noise_seed=0)
+
+
+def test_discrete_step_checks_its_input():
+    from flexhinf.exceptions import ArgumentError, ShapeError
+
+    dc = DiscreteController(_tiny_output_ctrl([{"name": "hub_angle", "noise": 1e-3}]))
+    with pytest.raises(ShapeError, match="expected 1 sensor readings"):
+        dc.step([0.0, 1.0], 0.0, 1e-3)
+    with pytest.raises(ArgumentError, match="dt: the sample period"):
+        dc.step([0.0], 0.0, 0.0)
+    # u_0 = -(y - r) - 0 (eta = 0), then eta_1 = dt (y - r) exactly (RK4 of a constant)
+    assert dc.step([0.25], 1.0, 0.5)[0] == pytest.approx(0.75, abs=1e-15)
+    assert dc.eta[0] == pytest.approx(0.5 * -0.75, abs=1e-15)

@@ -191,6 +191,10 @@ def step_response(ctrl: ControllerData, params: ArmParameters, *, amplitude: flo
     SimulationSetupError
         ``noise_seed`` for a controller that stores no sensors.
     """
+    if noise_seed is not None and not ctrl.is_output_feedback:
+        raise SimulationSetupError(f"noise: this {ctrl.kind} controller reads no sensors "
+                                   f"(state feedback); sensor noise needs an "
+                                   f"output-feedback controller (design --feedback output)")
     diff = check_model(ctrl, params)
     if diff and not allow_other_model:
         raise ModelMismatchError(
@@ -201,10 +205,6 @@ def step_response(ctrl: ControllerData, params: ArmParameters, *, amplitude: flo
     form = sim_controller(ctrl, arm)
     noise = None
     if noise_seed is not None:
-        if not ctrl.is_output_feedback:
-            raise SimulationSetupError(f"noise: this {ctrl.kind} controller reads no sensors "
-                                       f"(state feedback); sensor noise needs an "
-                                       f"output-feedback controller (design --feedback output)")
         from ..sim.noise import DEFAULT_NOISE_DT, sensor_noise
 
         noise = sensor_noise(ctrl.sensor_set(), t_final=float(t_final) + 1.0,
