@@ -103,6 +103,10 @@ def run(args: argparse.Namespace) -> int:
           f"{params.modes}-mode arm ({'with' if not args.no_friction else 'without'} "
           f"friction), step {args.step:g} rad, {args.t_final:g} s"
           + ("" if args.noise_seed is None else f", sensor noise seed {args.noise_seed}"))
+    if ctrl.is_output_feedback:
+        print("  reads the sensors " + ", ".join(
+            f"{t['name']} (noise {float(t.get('noise', 0.0)):g})" for t in ctrl.sensors)
+            + f"; {ctrl.n_states} controller states")
     print(f"  status: {res.result.status} ({res.result.message})")
     ts = "not settled" if math.isnan(m.settling_time) else f"{m.settling_time:.3f} s"
     print(f"  final tip {d['final_tip_rad']:.5g} rad, settling time {ts}, overshoot "
