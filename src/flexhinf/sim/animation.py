@@ -20,12 +20,13 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 from ..exceptions import ArgumentError, OutputPathError
 from ..models.arm import ArmModel
 from ..validation import check_scalar
 from .closed_loop import SimResult
+from .status import RunStatus
 
 __all__ = ["ArmFrames", "AnimationResult", "animate", "arm_frames", "beam_points",
            "write_gif"]
@@ -34,7 +35,7 @@ __all__ = ["ArmFrames", "AnimationResult", "animate", "arm_frames", "beam_points
 AUTO_DEFLECTION = 0.08
 
 
-def beam_points(arm: ArmModel, x: NDArray[np.float64], *, points: int = 41,
+def beam_points(arm: ArmModel, x: ArrayLike, *, points: int = 41,
                 scale: float = 1.0) -> NDArray[np.float64]:
     """Plane coordinates [m] of ``points`` points of the link for physical states ``x``.
 
@@ -86,7 +87,7 @@ class ArmFrames:
         Tip position (2.9) [rad] from the simulation.
     scale : float
         Deflection exaggeration used.
-    status : str
+    status : RunStatus
         The run's status (:mod:`flexhinf.sim.status`).
     """
 
@@ -96,7 +97,7 @@ class ArmFrames:
     reference: NDArray[np.float64]
     tip_angle: NDArray[np.float64]
     scale: float
-    status: str
+    status: RunStatus
 
 
 def arm_frames(result: SimResult, arm: ArmModel, *, frames: int = 60, points: int = 41,
@@ -131,7 +132,7 @@ def arm_frames(result: SimResult, arm: ArmModel, *, frames: int = 60, points: in
     return ArmFrames(t=np.asarray(result.t, float)[idx], beam=beam, tip=beam[:, -1, :],
                      reference=np.asarray(result.reference, float)[idx],
                      tip_angle=np.asarray(result.tip_rad, float)[idx], scale=float(scale),
-                     status=str(result.status))
+                     status=result.status)
 
 
 @dataclass(frozen=True)
@@ -142,7 +143,7 @@ class AnimationResult:
     frames: int
     bytes: int
     scale: float
-    status: str
+    status: RunStatus
 
 
 def animate(fr: ArmFrames, *, title: str = "", size: float = 4.5, dpi: int = 80) -> Any:

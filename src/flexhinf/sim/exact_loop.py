@@ -24,6 +24,7 @@ from dataclasses import dataclass
 from typing import Literal
 
 import numpy as np
+from numpy.typing import NDArray
 from scipy.linalg import expm
 
 from ..beam import ModeSet, compute_modes
@@ -32,7 +33,7 @@ from ..models.exact_beam import BeamState, ExactBeam, ExactBeamResult
 from .controllers import ControllerForm, as_controller
 from .polynomial import poly_eval
 from .signals import Signal, as_signal, signal_value
-from .status import SettleSpec
+from .status import RunStatus, SettleSpec, run_status
 
 
 @dataclass(frozen=True, eq=False)
@@ -50,20 +51,20 @@ class ExactLoopResult:
     """
 
     beam: ExactBeamResult
-    reference: np.ndarray
-    eta: np.ndarray
+    reference: NDArray[np.float64]
+    eta: NDArray[np.float64]
 
     @property
-    def t(self) -> np.ndarray:
+    def t(self) -> NDArray[np.float64]:
         """Output times."""
         return self.beam.t
 
     @property
-    def status(self) -> str:
+    def status(self) -> RunStatus:
         """A status of the closed set :data:`~flexhinf.sim.status.RUN_STATUSES`: the beam's
         own, with a run that reached the end ``settled`` when the tip error satisfies
         :class:`~flexhinf.sim.status.SettleSpec` (default tolerances) over its last window."""
-        st = self.beam.status
+        st = run_status(self.beam.status, "beam status")
         t, y, r = self.beam.t, self.beam.tip_rad, self.reference
         if st != "not_settled" or t.size < 2:
             return st
@@ -75,7 +76,7 @@ class ExactLoopResult:
         return "settled" if ok else "not_settled"
 
     @property
-    def tip_rad(self) -> np.ndarray:
+    def tip_rad(self) -> NDArray[np.float64]:
         """Tip position theta + w_tip / L0 [rad] (what y of (2.9) measures)."""
         return self.beam.tip_rad
 
@@ -111,7 +112,7 @@ class _Sampled:
         self.sv = np.empty(form.n_inputs + ne)
         self.modes = modes
 
-    def coords(self, st: BeamState) -> np.ndarray:
+    def coords(self, st: BeamState) -> NDArray[np.float64]:
         md = self.md
         x = np.concatenate([[st.theta], st.delta[:md], [st.theta_dot], st.delta_dot[:md]])
         k = self.meas.kind

@@ -27,13 +27,18 @@ seed gives the same noise, bit for bit.  :func:`sensor_noise` takes the deviatio
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ..exceptions import ArgumentError, ShapeError
 from ..validation import as_float_array, check_scalar
+
+if TYPE_CHECKING:
+    from ..models.sensors import SensorSet
 
 __all__ = ["DEFAULT_NOISE_DT", "MeasurementNoise", "gaussian_noise", "sensor_noise"]
 
@@ -150,7 +155,7 @@ def gaussian_noise(std: ArrayLike, *, t_final: float, seed: int,
     return MeasurementNoise(samples, float(d), sd, s.copy())
 
 
-def sensor_noise(sensors: object, *, t_final: float, seed: int,
+def sensor_noise(sensors: Sequence[object] | SensorSet, *, t_final: float, seed: int,
                  dt: float = DEFAULT_NOISE_DT) -> MeasurementNoise:
     """:func:`gaussian_noise` with the deviations of a sensor set (``[[sensor]]`` noise).
 
@@ -158,5 +163,5 @@ def sensor_noise(sensors: object, *, t_final: float, seed: int,
     """
     from ..models.sensors import sensor_set
 
-    ss = sensor_set(sensors)  # type: ignore[arg-type]
+    ss = sensor_set(sensors)
     return gaussian_noise(ss.noise, t_final=t_final, seed=seed, dt=dt)

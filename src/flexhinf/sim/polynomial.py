@@ -18,6 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from numba import njit
+from numpy.typing import ArrayLike, NDArray
 
 from ..exceptions import ArgumentError, ShapeError
 from ..validation import as_float_array
@@ -33,11 +34,11 @@ class PackedPolynomial:
     ``exponents`` keeps the original (K, n) rows, ``n_vars`` and ``degree``.
     """
 
-    parent: np.ndarray
-    var: np.ndarray
-    coef: np.ndarray
-    exponents: np.ndarray
-    coefficients: np.ndarray
+    parent: NDArray[np.int64]
+    var: NDArray[np.int64]
+    coef: NDArray[np.float64]
+    exponents: NDArray[np.int64]
+    coefficients: NDArray[np.float64]
     n_vars: int
     degree: int
 
@@ -52,7 +53,7 @@ class PackedPolynomial:
         return int(self.exponents.shape[0])
 
 
-def pack_polynomial(exponents: object, coefficients: object, *, n_vars: int | None = None,
+def pack_polynomial(exponents: ArrayLike, coefficients: ArrayLike, *, n_vars: int | None = None,
                     name: str = "polynomial") -> PackedPolynomial:
     """Validate ``(exponents (K, n), coefficients (K, q) or (K,))`` and pack it.
 
@@ -85,7 +86,7 @@ def pack_polynomial(exponents: object, coefficients: object, *, n_vars: int | No
     q = c.shape[1]
     index: dict[tuple[int, ...], int] = {}
     nodes: list[tuple[int, int, tuple[int, ...]]] = []  # (parent key index, var, key)
-    coefs: dict[tuple[int, ...], np.ndarray] = {}
+    coefs: dict[tuple[int, ...], NDArray[np.float64]] = {}
 
     def node(key: tuple[int, ...]) -> int:
         if key in index:
@@ -145,7 +146,7 @@ def poly_eval(parent, var, coef, s, out, val):
             out[j] += coef[k, j] * v
 
 
-def evaluate(poly: PackedPolynomial, s: object) -> np.ndarray:
+def evaluate(poly: PackedPolynomial, s: ArrayLike) -> NDArray[np.float64]:
     """Evaluate at one point (n,) or many points (N, n); returns (q,) or (N, q)."""
     a = as_float_array("s", s)
     one = a.ndim == 1
@@ -159,7 +160,7 @@ def evaluate(poly: PackedPolynomial, s: object) -> np.ndarray:
     return out[0] if one else out
 
 
-def monomials(n_vars: int, degree: int, *, min_degree: int = 1) -> np.ndarray:
+def monomials(n_vars: int, degree: int, *, min_degree: int = 1) -> NDArray[np.int64]:
     """All exponent rows of total degree min_degree..degree in ``n_vars`` variables (graded)."""
     rows: list[tuple[int, ...]] = []
 

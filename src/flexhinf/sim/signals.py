@@ -20,14 +20,19 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Literal, get_args
 
 import numpy as np
 from numba import njit
+from numpy.typing import ArrayLike, NDArray
 
 from ..exceptions import ArgumentError, ArgumentTypeError
 from ..validation import as_float_array, check_scalar
 
-KIND_CODES = {"zero": 0, "step": 1, "sine": 2, "table": 3, "pulse": 4}
+#: the kinds of signal (module docstring)
+SignalKind = Literal["zero", "step", "sine", "table", "pulse"]
+#: integer code of each kind, read by the compiled kernel :func:`signal_eval`
+KIND_CODES: dict[SignalKind, int] = {"zero": 0, "step": 1, "sine": 2, "table": 3, "pulse": 4}
 
 
 @dataclass(frozen=True)
@@ -39,17 +44,22 @@ class Signal:
     offset]`` (sine) or ``[A, t0, t1]`` (pulse); ``times``/``values`` hold the table.
     """
 
-    kind: str
+    kind: SignalKind
     params: tuple[float, ...] = ()
     times: tuple[float, ...] = ()
     values: tuple[float, ...] = ()
+
+    def __post_init__(self) -> None:
+        if self.kind not in get_args(SignalKind):
+            raise ArgumentError(f"kind: must be one of {', '.join(get_args(SignalKind))}, got "
+                                f"{self.kind!r}")
 
     @property
     def code(self) -> int:
         """Integer kind code used by the compiled kernel."""
         return KIND_CODES[self.kind]
 
-    def packed(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def packed(self) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
         """(params (4,) with the kind code appended last, times, values) for the kernel."""
         p = np.zeros(5)
         p[:len(self.params)] = self.params
@@ -62,12 +72,13 @@ class Signal:
         """The signal multiplied by ``factor`` (amplitude scaling of steps / sines / tables)."""
         f = float(factor)
         if self.kind in ("step", "pulse"):
-            return Signal(self.kind, (self.params[0] * f,) + self.params[1:])
+            return Signal(kind=self.kind, params=(self.params[0] * f,) + self.params[1:])
         if self.kind == "sine":
             a, w, ph, off = self.params
-            return Signal("sine", (a * f, w, ph, off * f))
+            return Signal(kind="sine", params=(a * f, w, ph, off * f))
         if self.kind == "table":
-            return Signal("table", (), self.times, tuple(f * v for v in self.values))
+            return Signal(kind="table", times=self.times,
+                          values=tuple(f * v for v in self.values))
         return self
 
     @property
@@ -79,8 +90,9 @@ class Signal:
             return float(np.max(np.abs(self.values)))
         return float(self.params[0])
 
-    def __call__(self, t: object) -> np.ndarray:
-        """Evaluate at times ``t`` (NumPy, for plots and tests)."""
+    def __call__(self, t: ArrayLike) -> NDArray[np.float64] | float:
+        """Evaluate at times ``t`` (NumPy, for plots and tests): an array for an array ``t``,
+        a float for a scalar."""
         tt = np.atleast_1d(np.asarray(t, dtype=float))
         p, ts, vs = self.packed()
         out = np.array([signal_value(float(x), p, ts, vs)[0] for x in tt])
@@ -89,20 +101,21 @@ class Signal:
 
 def zero() -> Signal:
     """r(t) = 0."""
-    return Signal("zero")
+    return Signal(kind="zero")
 
 
 def step(amplitude: float, *, t0: float = 0.0) -> Signal:
     """Step of ``amplitude`` at ``t0``."""
-    return Signal("step", (check_scalar("amplitude", amplitude),
-                           check_scalar("t0", t0, nonnegative=True)))
+    return Signal(kind="step", params=(check_scalar("amplitude", amplitude),
+                                       check_scalar("t0", t0, nonnegative=True)))
 
 
 def sine(amplitude: float, omega: float, *, phase: float = 0.0, offset: float = 0.0) -> Signal:
     """offset + amplitude sin(omega t + phase)."""
-    return Signal("sine", (check_scalar("amplitude", amplitude),
-                           check_scalar("omega", omega, nonnegative=True),
-                           check_scalar("phase", phase), check_scalar("offset", offset)))
+    return Signal(kind="sine", params=(check_scalar("amplitude", amplitude),
+                                       check_scalar("omega", omega, nonnegative=True),
+                                       check_scalar("phase", phase),
+                                       check_scalar("offset", offset)))
 
 
 def pulse(amplitude: float, t0: float, t1: float) -> Signal:
@@ -112,10 +125,10 @@ def pulse(amplitude: float, t0: float, t1: float) -> Signal:
     t1 = check_scalar("t1", t1)
     if not t1 > t0:
         raise ArgumentError(f"t1: must be > t0 = {t0}, got {t1!r}")
-    return Signal("pulse", (a, t0, t1))
+    return Signal(kind="pulse", params=(a, t0, t1))
 
 
-def table(times: object, values: object) -> Signal:
+def table(times: ArrayLike, values: ArrayLike) -> Signal:
     """Piecewise-linear signal through (times, values); times strictly increasing."""
     t = as_float_array("times", times)
     v = as_float_array("values", values)
@@ -126,7 +139,7 @@ def table(times: object, values: object) -> Signal:
         raise ArgumentError("times, values: must be finite")
     if np.any(np.diff(t) <= 0):
         raise ArgumentError("times: must be strictly increasing")
-    return Signal("table", (), tuple(map(float, t)), tuple(map(float, v)))
+    return Signal(kind="table", times=tuple(map(float, t)), values=tuple(map(float, v)))
 
 
 def from_callable(func: Callable[[float], float], t_final: float, *,
@@ -159,7 +172,8 @@ def as_signal(value: object, name: str = "reference") -> Signal:
         f"None, got {type(value).__name__}; wrap a callable with sim.signals.from_callable")
 
 
-def signal_value(t: float, p: np.ndarray, ts: np.ndarray, vs: np.ndarray) -> tuple[float, float]:
+def signal_value(t: float, p: NDArray[np.float64], ts: NDArray[np.float64],
+                 vs: NDArray[np.float64]) -> tuple[float, float]:
     """(r(t), r'(t)) for packed params ``p`` (kind code in p[4]) and table (ts, vs)."""
     fl = np.concatenate([p, ts, vs])
     return signal_eval(float(t), fl, 0, 5, ts.size, 5 + ts.size)

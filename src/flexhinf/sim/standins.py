@@ -22,6 +22,7 @@ from math import factorial
 
 import numpy as np
 import scipy.linalg as sla
+from numpy.typing import ArrayLike, NDArray
 
 from ..models.arm import ArmModel
 from ..validation import check_scalar
@@ -29,13 +30,14 @@ from . import controllers as C
 from .polynomial import monomials
 
 
-def _lqr(A: np.ndarray, B: np.ndarray, Q: np.ndarray, R: float) -> np.ndarray:
+def _lqr(A: NDArray[np.float64], B: NDArray[np.float64], Q: NDArray[np.float64],
+         R: float) -> NDArray[np.float64]:
     P = sla.solve_continuous_are(A, B, Q, np.array([[R]]))
     return (B.T @ P) / R
 
 
 def lqr_gain(arm: ArmModel, *, tip_weight: float = 100.0, rate_weight: float = 1.0,
-             r: float = 1.0) -> np.ndarray:
+             r: float = 1.0) -> NDArray[np.float64]:
     """LQR gain K (1, n) on the Jacobian of the arm at 0 (physical coordinates).
 
     Q weights the tip position y = theta + tip_rad . delta by ``tip_weight`` and every
@@ -58,12 +60,12 @@ def lqr_feedback(arm: ArmModel, *, tip_weight: float = 100.0, rate_weight: float
     return C.LinearController.state_feedback(K, measurement=C.physical(arm.n))
 
 
-def cube_of_linear(k: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def cube_of_linear(k: ArrayLike) -> tuple[NDArray[np.int64], NDArray[np.float64]]:
     """(exponents, coefficients) of (k . s)^3 = sum_{|a|=3} 3!/a! k^a s^a (multinomial)."""
-    k = np.asarray(k, dtype=float).reshape(-1)
-    E = monomials(k.size, 3, min_degree=3)
+    kv = np.asarray(k, dtype=float).reshape(-1)
+    E = monomials(kv.size, 3, min_degree=3)
     coef = np.array([factorial(3) / np.prod([factorial(int(e)) for e in row])
-                     * np.prod(k ** row) for row in E])
+                     * np.prod(kv ** row) for row in E])
     return E, coef
 
 
@@ -81,7 +83,8 @@ def cubic_feedback(arm: ArmModel, *, beta: float = 0.01, tip_weight: float = 100
     return C.PolynomialFeedback(E, coef, C.physical(arm.n))
 
 
-def design_linearization(design_arm: ArmModel) -> tuple[np.ndarray, np.ndarray]:
+def design_linearization(design_arm: ArmModel
+                         ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """(A_d, B_d) of the design-coordinate model (5.3)-(5.5) at the origin.
 
     xd = S [q, M(delta) q'] so d xd = T dx with T = S blockdiag(I, M0) at 0.

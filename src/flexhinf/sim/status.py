@@ -24,8 +24,9 @@ status                 meaning
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Literal, get_args
+from typing import Literal, TypeGuard, get_args
 
+from ..exceptions import ArgumentError
 from ..validation import check_scalar
 
 RunStatus = Literal["settled", "not_settled", "diverged", "outside_validity",
@@ -34,6 +35,26 @@ RunStatus = Literal["settled", "not_settled", "diverged", "outside_validity",
 RUN_STATUSES: tuple[str, ...] = get_args(RunStatus)
 #: statuses of runs that reached the end time (the response can be judged)
 REACHED_END: tuple[str, ...] = ("settled", "not_settled")
+
+
+def is_run_status(value: object) -> TypeGuard[RunStatus]:
+    """Whether ``value`` is one of :data:`RUN_STATUSES`."""
+    return isinstance(value, str) and value in RUN_STATUSES
+
+
+def run_status(value: str, name: str = "status") -> RunStatus:
+    """``value`` checked against the closed set :data:`RUN_STATUSES`.
+
+    Raises
+    ------
+    ArgumentError
+        If ``value`` is not a run status (the message names the allowed ones).
+    """
+    if not is_run_status(value):
+        raise ArgumentError(f"{name}: must be one of {', '.join(RUN_STATUSES)}, got {value!r}")
+    return value
+
+
 #: default bound on the tip deflection |Phi_e' delta| / L0 (fraction of the link length)
 DEFLECTION_BOUND = 0.1
 #: the mass matrix counts as lost when 1 + (delta' N delta) [M0^-1]_00 falls to this value

@@ -37,7 +37,7 @@ import sys
 import threading
 import time
 import traceback
-from collections.abc import Callable, Iterator, Mapping, Sequence
+from collections.abc import Callable, Iterable, Iterator, Mapping, Sized
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Literal
@@ -102,7 +102,7 @@ def _chunks(items: list[Any], size: int) -> Iterator[list[Any]]:
         yield items[i:i + size]
 
 
-def run_sweep(specs: Sequence[Mapping[str, Any]] | SweepSpec,
+def run_sweep(specs: Iterable[Mapping[str, Any]] | SweepSpec,
               func: Callable[[dict[str, Any]], Mapping[str, Any]] | str | None = None, *,
               db: str | Path, sweep: str | None = None, task: str | None = None,
               task_version: str = "1", workers: int = 2, executor: Executor = "process",
@@ -163,14 +163,17 @@ def run_sweep(specs: Sequence[Mapping[str, Any]] | SweepSpec,
                                  or max_runs < 1):
         raise ArgumentError(f"max_runs: must be a positive integer or None (no cap), got "
                             f"{max_runs!r}")
+    source: Iterable[Mapping[str, Any]]
     if isinstance(specs, SweepSpec):
         spec = specs
         spec.check_size(max_runs)
-        specs = spec.iter_runs()
+        source = spec.iter_runs()
         func = func or spec.task
         sweep = sweep or spec.name
         task = task or spec.task
         task_version = spec.task_version
+    else:
+        source = specs
     if func is None:
         raise ArgumentError("func: a task function (or task name) is required")
     fn = resolve_task(func, allow_code=allow_code)
@@ -187,9 +190,9 @@ def run_sweep(specs: Sequence[Mapping[str, Any]] | SweepSpec,
     if not isinstance(connect_timeout, int | float) or not connect_timeout > 0:
         raise ArgumentError(f"connect_timeout: must be a positive number of seconds, got "
                             f"{connect_timeout!r}")
-    if hasattr(specs, "__len__"):
-        check_run_count(len(specs), max_runs)  # type: ignore[arg-type]
-    it = iter(specs)
+    if isinstance(source, Sized):
+        check_run_count(len(source), max_runs)
+    it = iter(source)
     runs = [dict(p) for p in (it if max_runs is None else itertools.islice(it, max_runs))]
     if max_runs is not None and len(runs) == max_runs and next(it, None) is not None:
         check_run_count(max_runs + 1, max_runs)
