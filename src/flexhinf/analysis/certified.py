@@ -16,11 +16,16 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Literal
 
 import numpy as np
+from numpy.typing import NDArray
 
 from ..exceptions import ArgumentError
 from ..validation import check_scalar
+
+#: what bounded a certified level (:class:`CertifiedEstimate`)
+CertifiedLimit = Literal["dV/dt check", "box boundary"]
 
 
 @dataclass(frozen=True)
@@ -32,11 +37,11 @@ class CertifiedEstimate:
     lipschitz: float
     r_exclude: float
     box: tuple[tuple[float, float], ...]
-    limited_by: str
+    limited_by: CertifiedLimit
 
 
-def certified_sublevel(V: Callable[[np.ndarray], np.ndarray],
-                       Vdot: Callable[[np.ndarray], np.ndarray], *,
+def certified_sublevel(V: Callable[[NDArray[np.float64]], NDArray[np.float64]],
+                       Vdot: Callable[[NDArray[np.float64]], NDArray[np.float64]], *,
                        box: list[tuple[float, float]], n_per_dim: int, lipschitz: float,
                        r_exclude: float) -> CertifiedEstimate:
     """Largest c with dV/dt < 0 verified on {V <= c} \\ {|x| < r_exclude} (see module doc).

@@ -22,14 +22,18 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import Literal
+from typing import TYPE_CHECKING, Literal
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from ..exceptions import ArgumentError
-from ..sim.closed_loop import ClosedLoop, simulate, simulate_batch
-from ..sim.status import REACHED_END
+from ..sim.closed_loop import ClosedLoop, SimResult, simulate, simulate_batch
+from ..sim.status import REACHED_END, RunStatus, run_status
 from ..validation import check_scalar
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
 
 #: what ended the first stable interval of a step search
 Boundary = Literal["instability", "outside_validity", "scan_limit", "none_stable"]
@@ -50,7 +54,8 @@ class StabilityCriterion:
     rel_tol: float = 0.02
     decay: float | None = None
 
-    def judge(self, t: np.ndarray, y: np.ndarray, r: np.ndarray, status: str) -> bool:
+    def judge(self, t: NDArray[np.float64], y: NDArray[np.float64], r: NDArray[np.float64],
+              status: str) -> bool:
         """Verdict for one run."""
         if status not in REACHED_END or t.size < 2:
             return False
@@ -89,16 +94,16 @@ class StepSearchResult:
     max_stable: float
     first_failure: float
     islands: list[tuple[float, float]]
-    amplitudes: np.ndarray
-    stable: np.ndarray
-    statuses: list[str]
+    amplitudes: NDArray[np.float64]
+    stable: NDArray[np.bool_]
+    statuses: list[RunStatus]
     resolution: float
     horizon: float
     evaluations: int
     criterion: StabilityCriterion
     limited_by: Boundary = "instability"
-    failure_status: str = ""
-    peak_deflection: np.ndarray | None = None
+    failure_status: RunStatus | Literal[""] = ""
+    peak_deflection: NDArray[np.float64] | None = None
     first_invalid: float = math.nan
 
 
@@ -142,6 +147,8 @@ def max_stable_step(make_closed_loop: Callable[[float], ClosedLoop] | ClosedLoop
         raise ArgumentError("amplitudes: expected an increasing 1-D sequence")
     res = check_scalar("resolution", resolution, positive=True)
     crit = criterion or StabilityCriterion()
+    base: ClosedLoop | None
+    family: Callable[[float], ClosedLoop] | None
     if isinstance(make_closed_loop, ClosedLoop):
         base = make_closed_loop
         if torque_limit is not None:
@@ -154,40 +161,50 @@ def max_stable_step(make_closed_loop: Callable[[float], ClosedLoop] | ClosedLoop
         base = None
         family = make_closed_loop
     n_eval = 0
-    sim_kw = dict(t_final=horizon, dt_out=dt_out, rtol=rtol, atol=atol,
-                  state_bound=state_bound, max_steps=max_steps,
-                  deflection_bound=deflection_bound)
 
-    def judge_many(a: np.ndarray) -> tuple[np.ndarray, list[str], np.ndarray]:
+    def judge_many(a: NDArray[np.float64]
+                   ) -> tuple[NDArray[np.bool_], list[RunStatus], NDArray[np.float64]]:
         nonlocal n_eval
         n_eval += a.size
         if base is not None:
-            b = simulate_batch(base, reference_scales=a, threads=threads,
-                               **sim_kw)  # type: ignore[arg-type]
+            b = simulate_batch(base, reference_scales=a, threads=threads, t_final=horizon,
+                               dt_out=dt_out, rtol=rtol, atol=atol, state_bound=state_bound,
+                               max_steps=max_steps, deflection_bound=deflection_bound)
             out = [crit.judge(b.t, b.tip_rad[k], b.reference[k], str(b.status[k]))
                    for k in range(a.size)]
-            return np.array(out), [str(s) for s in b.status], b.peak_deflection
-        outs, sts, pk = [], [], []
+            return (np.array(out, dtype=bool), [run_status(str(s)) for s in b.status],
+                    b.peak_deflection)
+        assert family is not None  # base is None exactly when a family was given
+        outs: list[bool] = []
+        sts: list[RunStatus] = []
+        pk: list[float] = []
         for amp in a:
-            loop = family(float(amp))  # type: ignore[misc]
-            r = simulate(loop, **sim_kw)  # type: ignore[arg-type]
+            loop = family(float(amp))
+            r = simulate(loop, t_final=horizon, dt_out=dt_out, rtol=rtol, atol=atol,
+                         state_bound=state_bound, max_steps=max_steps,
+                         deflection_bound=deflection_bound)
             outs.append(crit.judge(r.t, r.tip_rad, r.reference, r.status))
             sts.append(r.status)
             pk.append(r.peak_deflection)
-        return np.array(outs), sts, np.array(pk, dtype=float)
+        return np.array(outs, dtype=bool), sts, np.array(pk, dtype=float)
 
     stable, statuses, peaks = judge_many(amps)
     inval = [i for i, s in enumerate(statuses) if s == "outside_validity"]
     first_inv = float(amps[inval[0]]) if inval else math.nan
-    extra = dict(peak_deflection=peaks, first_invalid=first_inv)
     if not stable[0]:
-        return StepSearchResult(float("nan"), float(amps[0]), _islands(amps, stable, 0), amps,
-                                stable, statuses, res, horizon, n_eval, crit, "none_stable",
-                                statuses[0], **extra)
+        return StepSearchResult(max_stable=float("nan"), first_failure=float(amps[0]),
+                                islands=_islands(amps, stable, 0), amplitudes=amps,
+                                stable=stable, statuses=statuses, resolution=res,
+                                horizon=horizon, evaluations=n_eval, criterion=crit,
+                                limited_by="none_stable", failure_status=statuses[0],
+                                peak_deflection=peaks, first_invalid=first_inv)
     bad = np.nonzero(~stable)[0]
     if bad.size == 0:
-        return StepSearchResult(float(amps[-1]), float("nan"), [], amps, stable, statuses,
-                                res, horizon, n_eval, crit, "scan_limit", "", **extra)
+        return StepSearchResult(max_stable=float(amps[-1]), first_failure=float("nan"),
+                                islands=[], amplitudes=amps, stable=stable, statuses=statuses,
+                                resolution=res, horizon=horizon, evaluations=n_eval,
+                                criterion=crit, limited_by="scan_limit", failure_status="",
+                                peak_deflection=peaks, first_invalid=first_inv)
     i = int(bad[0])
     lo, hi = float(amps[i - 1]), float(amps[i])
     hi_status = statuses[i]
@@ -199,12 +216,17 @@ def max_stable_step(make_closed_loop: Callable[[float], ClosedLoop] | ClosedLoop
         else:
             hi, hi_status = mid, st[0]
     lim: Boundary = "outside_validity" if hi_status == "outside_validity" else "instability"
-    return StepSearchResult(lo, hi, _islands(amps, stable, i), amps, stable, statuses, res,
-                            horizon, n_eval, crit, lim, hi_status, **extra)
+    return StepSearchResult(max_stable=lo, first_failure=hi,
+                            islands=_islands(amps, stable, i), amplitudes=amps, stable=stable,
+                            statuses=statuses, resolution=res, horizon=horizon,
+                            evaluations=n_eval, criterion=crit, limited_by=lim,
+                            failure_status=hi_status, peak_deflection=peaks,
+                            first_invalid=first_inv)
 
 
-def _islands(amps: np.ndarray, stable: np.ndarray, start: int) -> list[tuple[float, float]]:
-    out = []
+def _islands(amps: NDArray[np.float64], stable: NDArray[np.bool_],
+             start: int) -> list[tuple[float, float]]:
+    out: list[tuple[float, float]] = []
     k = start
     while k < amps.size:
         if stable[k]:
@@ -223,18 +245,18 @@ class RegionSlice:
     """Region-of-attraction slice: ``stable[i, j]`` for initial state with state ``i_index``
     = ``xs[i]`` and ``j_index`` = ``ys[j]`` (others from ``base``)."""
 
-    xs: np.ndarray
-    ys: np.ndarray
-    stable: np.ndarray
-    status: np.ndarray
+    xs: NDArray[np.float64]
+    ys: NDArray[np.float64]
+    stable: NDArray[np.bool_]
+    status: NDArray[np.str_]
     i_index: int
     j_index: int
-    base: np.ndarray
+    base: NDArray[np.float64]
     horizon: float
-    peak_deflection: np.ndarray | None = None
+    peak_deflection: NDArray[np.float64] | None = None
 
     @property
-    def valid(self) -> np.ndarray:
+    def valid(self) -> NDArray[np.bool_]:
         """Grid points whose run stayed within the simulated model's validity."""
         return self.status != "outside_validity"
 
@@ -246,7 +268,7 @@ class RegionSlice:
         st = float(np.sum(self.stable)) / n
         return {"stable": st, "unstable": 1.0 - st - inv, "outside_validity": inv}
 
-    def figure(self, *, labels: tuple[str, str] = ("x_i", "x_j"), title: str = "") -> object:
+    def figure(self, *, labels: tuple[str, str] = ("x_i", "x_j"), title: str = "") -> Figure:
         """Matplotlib figure of the slice (stable = filled)."""
         import matplotlib.pyplot as plt
 
@@ -260,8 +282,8 @@ class RegionSlice:
         return fig
 
 
-def roa_slice(loop: ClosedLoop, *, i_index: int, j_index: int, xs: Sequence[float],
-              ys: Sequence[float], base: Sequence[float] | None = None, horizon: float = 10.0,
+def roa_slice(loop: ClosedLoop, *, i_index: int, j_index: int, xs: ArrayLike,
+              ys: ArrayLike, base: ArrayLike | None = None, horizon: float = 10.0,
               tol: float = 1e-2, rtol: float = 1e-6, atol: float = 1e-9,
               state_bound: float | None = 1e3, deflection_bound: float | None = None
               ) -> RegionSlice:
@@ -283,23 +305,27 @@ def roa_slice(loop: ClosedLoop, *, i_index: int, j_index: int, xs: Sequence[floa
                        state_bound=state_bound, deflection_bound=deflection_bound)
     fin = b.x[:, -1, :]
     ok = np.isin(b.status, REACHED_END) & np.all(np.abs(fin - eq) <= tol, axis=1)
-    return RegionSlice(np.asarray(xs, float), np.asarray(ys, float), ok.reshape(X.shape),
-                       b.status.reshape(X.shape), i_index, j_index, x0, horizon,
-                       b.peak_deflection.reshape(X.shape))
+    return RegionSlice(xs=np.asarray(xs, float), ys=np.asarray(ys, float),
+                       stable=ok.reshape(X.shape), status=b.status.reshape(X.shape),
+                       i_index=i_index, j_index=j_index, base=x0, horizon=horizon,
+                       peak_deflection=b.peak_deflection.reshape(X.shape))
 
 
-def step_response_figure(results: Sequence[object], labels: Sequence[str], *,
-                         title: str, unit: str = "rad") -> object:
+def step_response_figure(results: Sequence[SimResult], labels: Sequence[str], *,
+                         title: str, unit: Literal["rad", "m"] = "rad") -> Figure:
     """Tip position and torque of several SimResults (for Ch. 5-7 step/sine figures)."""
+    if unit not in ("rad", "m"):
+        raise ArgumentError(f"unit: must be 'rad' (tip angle) or 'm' (tip position), got "
+                            f"{unit!r}")
     import matplotlib.pyplot as plt
 
     fig, (a1, a2) = plt.subplots(2, 1, figsize=(7, 5), sharex=True)
     for r, lab in zip(results, labels):
-        y = r.tip_rad if unit == "rad" else r.tip_m  # type: ignore[attr-defined]
-        a1.plot(r.t, y, label=lab)  # type: ignore[attr-defined]
-        a2.plot(r.t, r.u, label=lab)  # type: ignore[attr-defined]
+        y = r.tip_rad if unit == "rad" else r.tip_m
+        a1.plot(r.t, y, label=lab)
+        a2.plot(r.t, r.u, label=lab)
     if results:
-        a1.plot(results[0].t, results[0].reference, "k--", lw=0.8, label="reference")  # type: ignore[attr-defined]
+        a1.plot(results[0].t, results[0].reference, "k--", lw=0.8, label="reference")
     a1.set_ylabel(f"tip position [{unit}]")
     a2.set_ylabel("hub torque [N m]")
     a2.set_xlabel("time [s]")

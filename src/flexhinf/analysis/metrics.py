@@ -17,6 +17,7 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from ..exceptions import ShapeError
 from ..validation import as_float_array, check_scalar
@@ -40,7 +41,7 @@ class StepMetrics:
         return asdict(self)
 
 
-def _cross(t: np.ndarray, y: np.ndarray, level: float) -> float:
+def _cross(t: NDArray[np.float64], y: NDArray[np.float64], level: float) -> float:
     idx = np.nonzero(y >= level)[0]
     if idx.size == 0:
         return float("nan")
@@ -51,7 +52,7 @@ def _cross(t: np.ndarray, y: np.ndarray, level: float) -> float:
     return float(t[i - 1] + (level - y0) / (y1 - y0) * (t[i] - t[i - 1]))
 
 
-def step_metrics(t: object, y: object, *, reference: float, u: object | None = None,
+def step_metrics(t: ArrayLike, y: ArrayLike, *, reference: float, u: ArrayLike | None = None,
                  band: float = 0.02, tail: float = 0.1) -> StepMetrics:
     """Metrics of a step response y(t) towards ``reference`` (from y(0)).
 
@@ -98,7 +99,7 @@ def step_metrics(t: object, y: object, *, reference: float, u: object | None = N
                        final_value=float(yy[-1]), settled=bool(np.isfinite(settle)))
 
 
-def attenuation_ratio(t: object, z: object, v: object) -> np.ndarray:
+def attenuation_ratio(t: ArrayLike, z: ArrayLike, v: ArrayLike) -> NDArray[np.float64]:
     """gamma(t) = sqrt(int_0^t |z|^2 dt / int_0^t |v|^2 dt) (trapezoid; NaN while int |v|^2 = 0).
 
     ``z`` (N,) or (N, p), ``v`` (N,) or (N, q); Fig. 6.8 plots the ratio of two such curves.

@@ -18,7 +18,6 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -28,6 +27,7 @@ from ..exceptions import ArgumentError
 from ..series import PolyMap, Series
 from ..validation import check_scalar
 from .sos import (
+    CertificateStatus,
     Identity,
     SOSCertificate,
     SOSProgram,
@@ -56,7 +56,7 @@ class RateCertificate:
 
     alpha: float
     level: float
-    status: Literal["verified", "rejected", "infeasible", "solver_failed"]
+    status: CertificateStatus
     certificate: SOSCertificate
     message: str
 

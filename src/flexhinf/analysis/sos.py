@@ -46,20 +46,27 @@ import math
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Literal
+from typing import TYPE_CHECKING, Literal
 
 import numpy as np
 import scipy.sparse as sps
 from numpy.typing import ArrayLike, NDArray
 
-from ..exceptions import ArgumentError, ProblemTooLargeError
+from ..exceptions import ArgumentError, ProblemTooLargeError, SolverError
 from ..hji.problem import quadratic_block
 from ..series import Series
 from ..series.monomials import exponents
 from ..validation import check_scalar
 
+if TYPE_CHECKING:
+    from cvxpy import Variable
+
 Poly = dict[tuple[int, ...], float]
-Status = Literal["verified", "rejected", "infeasible", "solver_failed"]
+#: outcome of one SOS certificate (:class:`SOSCertificate`)
+CertificateStatus = Literal["verified", "rejected", "infeasible", "solver_failed"]
+Status = CertificateStatus  # the name the module used first
+#: outcome of a level bisection (:class:`LevelCertificate`)
+LevelStatus = Literal["ok", "none_verified", "upper_verified"]
 #: largest Gram matrix accepted (monomials in z)
 MAX_GRAM = 220
 
@@ -170,7 +177,7 @@ class SOSCertificate:
     level: float
     status: Status
     grams: tuple[GramBlock, ...]
-    free: dict = field(repr=False)
+    free: dict[str, tuple[NDArray[np.int64], NDArray[np.float64]]] = field(repr=False)
     checks: tuple[IdentityCheck, ...]
     margin: float
     residual: float
@@ -207,7 +214,7 @@ class LevelCertificate:
     upper: float
     iterations: int
     seconds: float
-    status: Literal["ok", "none_verified", "upper_verified"]
+    status: LevelStatus
     message: str
 
 
@@ -215,9 +222,9 @@ class LevelCertificate:
 class Identity:
     """target(c) = sigma (Gram on z) + sum_k s_k g_k(c) + sum_j l_j h_j, coefficientwise."""
 
-    def __init__(self, name: str, n: int, target0: Poly, target1: Poly, z: np.ndarray,
-                 sos_terms: list[tuple[str, Poly, Poly, np.ndarray]],
-                 free_terms: list[tuple[str, Poly, np.ndarray]]):
+    def __init__(self, name: str, n: int, target0: Poly, target1: Poly, z: NDArray[np.int64],
+                 sos_terms: list[tuple[str, Poly, Poly, NDArray[np.int64]]],
+                 free_terms: list[tuple[str, Poly, NDArray[np.int64]]]):
         self.name, self.n = name, n
         self.target0, self.target1 = target0, target1
         self.z = z
@@ -225,12 +232,13 @@ class Identity:
         self.free_terms = free_terms
 
 
-def _sos_multiplier(s_basis: np.ndarray, S: np.ndarray) -> Poly:
+def _sos_multiplier(s_basis: NDArray[np.int64], S: NDArray[np.float64]) -> Poly:
     return gram_poly(s_basis, S)
 
 
-def _identity_residual(ident: Identity, c: float, G: np.ndarray,
-                       S_list: Sequence[np.ndarray], l_list: Sequence[np.ndarray]) -> Poly:
+def _identity_residual(ident: Identity, c: float, G: NDArray[np.float64],
+                       S_list: Sequence[NDArray[np.float64]],
+                       l_list: Sequence[NDArray[np.float64]]) -> Poly:
     """target(c) - sum s_k g_k(c) - sum l_j h_j - z'Gz by polynomial arithmetic."""
     p = _add(ident.target0, ident.target1, c)
     for (_name, g0, g1, sb), S in zip(ident.sos_terms, S_list):
@@ -241,7 +249,7 @@ def _identity_residual(ident: Identity, c: float, G: np.ndarray,
     return _add(p, gram_poly(ident.z, G), -1.0)
 
 
-def _pair_counts(z: np.ndarray) -> dict[tuple[int, ...], int]:
+def _pair_counts(z: NDArray[np.int64]) -> dict[tuple[int, ...], int]:
     cnt: dict[tuple[int, ...], int] = {}
     for i in range(len(z)):
         for j in range(len(z)):
@@ -250,10 +258,12 @@ def _pair_counts(z: np.ndarray) -> dict[tuple[int, ...], int]:
     return cnt
 
 
-def check_identity(ident: Identity, c: float, G: np.ndarray, S_list: Sequence[np.ndarray],
-                   l_list: Sequence[np.ndarray]) -> IdentityCheck:
+def check_identity(ident: Identity, c: float, G: ArrayLike, S_list: Sequence[ArrayLike],
+                   l_list: Sequence[ArrayLike]) -> IdentityCheck:
     """A posteriori check of one identity (module doc): margin = lambda_min(G) - ||E||_F."""
-    r = _identity_residual(ident, c, G, S_list, l_list)
+    Ga = np.asarray(G, dtype=float)
+    r = _identity_residual(ident, c, Ga, [np.asarray(S, dtype=float) for S in S_list],
+                           [np.asarray(lam, dtype=float) for lam in l_list])
     cnt = _pair_counts(ident.z)
     bound2 = 0.0
     uncovered = 0.0
@@ -263,14 +273,14 @@ def check_identity(ident: Identity, c: float, G: np.ndarray, S_list: Sequence[np
         else:
             uncovered = max(uncovered, abs(v))
     Eb = math.sqrt(bound2) if uncovered == 0.0 else math.inf
-    lmin = float(np.linalg.eigvalsh(0.5 * (G + G.T)).min()) if len(G) else 0.0
+    lmin = float(np.linalg.eigvalsh(0.5 * (Ga + Ga.T)).min()) if len(Ga) else 0.0
     res = max((abs(v) for v in r.values()), default=0.0)
     margin = lmin - Eb
     return IdentityCheck(name=ident.name, residual=res, residual_bound=Eb, min_eig=lmin,
                          margin=margin, verified=bool(margin > 0))
 
 
-def _project_psd(S: np.ndarray) -> np.ndarray:
+def _project_psd(S: NDArray[np.float64]) -> NDArray[np.float64]:
     S = 0.5 * (S + S.T)
     w, U = np.linalg.eigh(S)
     return (U * np.clip(w, 0.0, None)) @ U.T
@@ -292,7 +302,7 @@ class SOSProgram:
     """cvxpy program for a list of identities sharing the level parameter c."""
 
     def __init__(self, identities: list[Identity], *, delta: float,
-                 objective: tuple[str, int] | None = None):
+                 objective: tuple[int, int] | None = None):
         import cvxpy as cp
         self.cp = cp
         self.identities = identities
@@ -351,8 +361,8 @@ class SOSProgram:
             AG = _mat([(r_, c_, 1.0) for r_, c_ in ent], nm, m * m)
             lhs = AG @ cp.vec(G, order="F")
             for e, var, nc in terms_fixed:
-                v = cp.vec(var, order="F") if var.ndim == 2 else var
-                lhs = lhs + _mat(e, nm, nc) @ v
+                flat = cp.vec(var, order="F") if var.ndim == 2 else var
+                lhs = lhs + _mat(e, nm, nc) @ flat
             for e, var, nc in terms_c:
                 if e:
                     lhs = lhs + self.c * (_mat(e, nm, nc) @ cp.vec(var, order="F"))
@@ -360,6 +370,7 @@ class SOSProgram:
             self.G.append(G)
             self.S.append(Ss)
             self.L.append(Ls)
+        obj: cp.Minimize | cp.Maximize
         if objective is None:
             obj = cp.Minimize(0)
         else:
@@ -378,6 +389,14 @@ class SOSProgram:
         return st, time.perf_counter() - t0
 
 
+def _solved(var: Variable) -> NDArray[np.float64]:
+    """The value of a cvxpy variable of a solved program, as a float array."""
+    if var.value is None:
+        raise SolverError(f"SDP: the solver reported success but left {var.name()} without a "
+                          "value")
+    return np.asarray(var.value, dtype=float)
+
+
 def finish_certificate(prog: SOSProgram, c: float, st: str, secs: float, *, solver: str,
                        eps: float, radius: float | None) -> SOSCertificate:
     """Check a solved program a posteriori and wrap it as an :class:`SOSCertificate`."""
@@ -389,17 +408,19 @@ def finish_certificate(prog: SOSProgram, c: float, st: str, secs: float, *, solv
                               message=f"level {c:.6g}: SDP {st}, no certificate")
     grams: list[GramBlock] = []
     checks: list[IdentityCheck] = []
-    free: dict = {}
+    free: dict[str, tuple[NDArray[np.int64], NDArray[np.float64]]] = {}
     for ident, G, Ss, Ls in zip(prog.identities, prog.G, prog.S, prog.L):
-        Gv = 0.5 * (G.value + G.value.T)
-        Sp = [_project_psd(S.value) for S in Ss]
-        Lv = [np.asarray(lam.value, float) for lam in Ls]
+        Gs = _solved(G)
+        Gv = 0.5 * (Gs + Gs.T)
+        Sp = [_project_psd(_solved(S)) for S in Ss]
+        Lv = [_solved(lam) for lam in Ls]
         chk = check_identity(ident, c, Gv, Sp, Lv)
         checks.append(chk)
         grams.append(GramBlock(f"sigma_{ident.name}", ident.z, Gv, chk.min_eig))
         for (name, _g0, _g1, sb), S, Sv in zip(ident.sos_terms, Ss, Sp):
+            Sv0 = _solved(S)
             grams.append(GramBlock(name, sb, Sv, float(np.linalg.eigvalsh(
-                0.5 * (S.value + S.value.T)).min())))
+                0.5 * (Sv0 + Sv0.T)).min())))
         for (name, _h, hb), lv in zip(ident.free_terms, Lv):
             free[name] = (hb, lv)
     ok = all(ch.verified for ch in checks)
@@ -434,7 +455,7 @@ def lyapunov_polys(V: Series, f: Series) -> tuple[int, Poly, Poly]:
     return n, poly_from_series(V), poly_from_series(Vdot)
 
 
-def _quadratic_matrix(p: Poly, n: int) -> np.ndarray:
+def _quadratic_matrix(p: Poly, n: int) -> NDArray[np.float64]:
     M = np.zeros((n, n))
     for k, v in p.items():
         if sum(k) != 2:

@@ -30,9 +30,10 @@ On the W scale the level is ``1 - exp(-c)``, ``c / (1 + c)`` or ``c``.
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
-from typing import Literal
+from dataclasses import dataclass
+from typing import Literal, get_args
 
 import numpy as np
 import scipy.linalg as sla
@@ -53,7 +54,9 @@ from ..series.sympy_bridge import taylor_from_sympy
 from ..validation import check_scalar
 
 Transform = Literal["exponential", "rational", "direct"]
-TRANSFORMS: tuple[str, ...] = ("exponential", "rational", "direct")
+TRANSFORMS: tuple[str, ...] = get_args(Transform)
+#: what bounded a sampled level (:class:`LevelEstimate`)
+LevelLimit = Literal["dV/dt >= 0", "sampling radius"]
 _KAPPA = {"exponential": 0.0, "rational": 1.0, "direct": -1.0}
 #: largest series order accepted by :func:`zubov_series`
 MAX_ORDER = 40
@@ -87,7 +90,8 @@ class PolynomialLoop:
     source: Literal["polynomial", "taylor"]
     taylor_order: int | None
     names: tuple[str, ...] = ()
-    numeric: Callable[[np.ndarray], np.ndarray] | None = field(default=None, repr=False)
+    numeric: Callable[[NDArray[np.float64]], NDArray[np.float64]] | None = dataclasses.field(
+        default=None, repr=False)
 
     @property
     def n(self) -> int:
@@ -99,7 +103,7 @@ class PolynomialLoop:
         """Degree of the polynomial field."""
         return self.field.maxdeg
 
-    def rhs(self, X: ArrayLike) -> np.ndarray:
+    def rhs(self, X: ArrayLike) -> NDArray[np.float64]:
         """f at points X (P, n) -> (P, n) (the exact f for a Taylor-truncated loop)."""
         Xa = np.atleast_2d(np.asarray(X, dtype=float))
         if self.numeric is not None:
@@ -114,12 +118,12 @@ def _check_equilibrium(field: Series) -> None:
                             f"f(0) = {np.array2string(np.asarray(c0), precision=4)}")
 
 
-def _linear_part(field: Series) -> np.ndarray:
+def _linear_part(field: Series) -> NDArray[np.float64]:
     n = field.nvars
     return field.block(1).T.copy() if field.order >= 1 else np.zeros((n, n))
 
 
-def _check_hurwitz(A: np.ndarray) -> None:
+def _check_hurwitz(A: NDArray[np.float64]) -> None:
     eigs = np.linalg.eigvals(A)
     if not np.all(eigs.real < 0):
         k = int(np.argmax(eigs.real))
@@ -195,7 +199,7 @@ def polynomial_loop(f: Series | PolyMap | Sequence[sp.Expr] | Callable[[Series],
             field = taylor_from_sympy(exprs, syms, taylor_order)
             lam = sp.lambdify(syms, exprs, "numpy")
 
-            def numeric(X: np.ndarray) -> np.ndarray:
+            def numeric(X: NDArray[np.float64]) -> NDArray[np.float64]:
                 cols = lam(*X.T)
                 return np.column_stack([np.broadcast_to(np.asarray(c, float), X.shape[:1])
                                         for c in cols])
@@ -275,11 +279,11 @@ class ZubovSeries:
         """grad V_N as a PolyMap (n outputs)."""
         return PolyMap(*self.value.gradient().to_monomials())
 
-    def V(self, X: ArrayLike) -> np.ndarray:
+    def V(self, X: ArrayLike) -> NDArray[np.float64]:
         """V_N at points (P, n) -> (P,)."""
         return self.value_map().batch(np.atleast_2d(np.asarray(X, float)))[:, 0]
 
-    def gradient(self, X: ArrayLike) -> np.ndarray:
+    def gradient(self, X: ArrayLike) -> NDArray[np.float64]:
         """grad V_N at points (P, n) -> (P, n)."""
         return self.gradient_map().batch(np.atleast_2d(np.asarray(X, float)))
 
@@ -292,7 +296,7 @@ class ZubovSeries:
         return float(c)
 
 
-def _check_Q(Q: ArrayLike | None, n: int) -> np.ndarray:
+def _check_Q(Q: ArrayLike | None, n: int) -> NDArray[np.float64]:
     if Q is None:
         return np.eye(n)
     Qa = np.asarray(Q, dtype=float)
@@ -403,10 +407,10 @@ class LevelEstimate:
     w_level: float
     extents: NDArray[np.float64]
     directions: NDArray[np.float64]
-    limited_by: Literal["dV/dt >= 0", "sampling radius"]
+    limited_by: LevelLimit
     method: str
 
-    def contains(self, X: ArrayLike) -> np.ndarray:
+    def contains(self, X: ArrayLike) -> NDArray[np.bool_]:
         """Whether points (P, n) lie inside the star-shaped estimate (by their direction)."""
         Xa = np.atleast_2d(np.asarray(X, float))
         r = np.linalg.norm(Xa, axis=1)
@@ -415,7 +419,7 @@ class LevelEstimate:
         return r < self.extents[k]
 
 
-def directions(n: int, n_dirs: int, *, seed: int = 0) -> np.ndarray:
+def directions(n: int, n_dirs: int, *, seed: int = 0) -> NDArray[np.float64]:
     """Unit directions: ±1 (n = 1), equally spaced angles (n = 2), otherwise the 2n
     coordinate directions plus Gaussian-random ones (explicit ``seed``)."""
     if n == 1:
@@ -429,8 +433,9 @@ def directions(n: int, n_dirs: int, *, seed: int = 0) -> np.ndarray:
     return U / np.linalg.norm(U, axis=1, keepdims=True)
 
 
-def sampled_level(V: Callable[[np.ndarray], np.ndarray],
-                  Vdot: Callable[[np.ndarray], np.ndarray], *, n: int, radius: float,
+def sampled_level(V: Callable[[NDArray[np.float64]], NDArray[np.float64]],
+                  Vdot: Callable[[NDArray[np.float64]], NDArray[np.float64]], *, n: int,
+                  radius: float,
                   metric: ArrayLike | None = None, n_dirs: int = 64, n_radial: int = 400,
                   seed: int = 0, w_scale: Callable[[float], float] | None = None
                   ) -> LevelEstimate:
@@ -452,14 +457,14 @@ def sampled_level(V: Callable[[np.ndarray], np.ndarray],
     X = (t[None, :, None] * D[:, None, :]).reshape(-1, n)
     v = np.asarray(V(X), float).reshape(len(U), nr)
     vd = np.asarray(Vdot(X), float).reshape(len(U), nr)
-    bad = ~(vd < 0)  # NaN counts as bad
-    has_bad = bad.any(axis=1)
+    bad: NDArray[np.bool_] = ~(vd < 0)  # NaN counts as bad
+    has_bad: NDArray[np.bool_] = np.any(bad, axis=1)
     last = np.where(has_bad, np.argmax(bad, axis=1) - 1, nr - 1)  # last good sample
     runmax = np.maximum.accumulate(np.where(np.isfinite(v), v, -np.inf), axis=1)
     c_u = np.where(last >= 0, runmax[np.arange(len(U)), np.maximum(last, 0)], 0.0)
     k = int(np.argmin(c_u))
     c = float(c_u[k])
-    limited = "dV/dt >= 0" if has_bad[k] else "sampling radius"
+    limited: LevelLimit = "dV/dt >= 0" if has_bad[k] else "sampling radius"
     # extents: first t with V >= c (the boundary of the estimate along each ray)
     reach = runmax >= c
     idx = np.where(reach.any(axis=1), np.argmax(reach, axis=1), nr - 1)
@@ -467,7 +472,7 @@ def sampled_level(V: Callable[[np.ndarray], np.ndarray],
     Uu = D / np.linalg.norm(D, axis=1, keepdims=True)
     ws = w_scale(c) if w_scale is not None else c
     return LevelEstimate(level=c, w_level=float(ws), extents=ext, directions=Uu,
-                         limited_by=limited,  # type: ignore[arg-type]
+                         limited_by=limited,
                          method=(f"sampled on {len(U)} rays x {nr} points up to t = {R:g} "
                                  "(x = t M u); c = min over rays of max V before the first "
                                  "dV/dt >= 0"))
@@ -483,10 +488,10 @@ def zubov_estimate(loop: PolynomialLoop, zs: ZubovSeries, *, radius: float,
     grad = zs.gradient_map()
     vmap = zs.value_map()
 
-    def vdot(X: np.ndarray) -> np.ndarray:
+    def vdot(X: NDArray[np.float64]) -> NDArray[np.float64]:
         return np.einsum("pi,pi->p", grad.batch(X), loop.rhs(X))
 
-    def value(X: np.ndarray) -> np.ndarray:
+    def value(X: NDArray[np.float64]) -> NDArray[np.float64]:
         return vmap.batch(X)[:, 0]
 
     w, Uv = np.linalg.eigh(zs.P)
@@ -505,7 +510,7 @@ class GrowthRow:
     mean_extent: float
     min_extent: float
     relative_residual: float
-    limited_by: str
+    limited_by: LevelLimit
 
 
 def zubov_growth(loop: PolynomialLoop, orders: Sequence[int], *,
