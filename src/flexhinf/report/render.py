@@ -9,7 +9,7 @@ import os
 import tempfile
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 from ..atomic import file_mode, write_atomic
 from ..experiments.base import ChapterResult, Claim, FigureOut, MediaOut
@@ -33,8 +33,14 @@ def versions_line(meta: dict[str, Any]) -> str:
     return ", ".join(f"{k} {v[k]}" for k in v)
 
 
-def _verdict(h: bool | None) -> str:
-    return {True: "holds", False: "does not hold", None: "not determined"}[h]
+#: how the report words a claim's ``holds`` (True, False, None)
+Verdict = Literal["holds", "does not hold", "not determined"]
+_VERDICTS: dict[bool | None, Verdict] = {True: "holds", False: "does not hold",
+                                         None: "not determined"}
+
+
+def _verdict(h: bool | None) -> Verdict:
+    return _VERDICTS[h]
 
 
 def _fmt_measured(v: Any) -> str:
@@ -112,11 +118,14 @@ def write_outputs(results: Sequence[ChapterResult], out_dir: Path,
                 pngs[f.name] = (out_dir / f"{f.name}.png").read_bytes()
     files = figure_files(results)
     claims = [claim_record(c, r.chapter, files) for r in results for c in r.claims]
-    summary = {
+    counts = {
         "claims": len(claims),
         "hold": sum(1 for c in claims if c["holds"] is True),
         "not_hold": sum(1 for c in claims if c["holds"] is False),
         "undetermined": sum(1 for c in claims if c["holds"] is None),
+    }
+    summary: dict[str, Any] = {
+        **counts,
         "by_chapter": {r.chapter: {"claims": len(r.claims),
                                    "hold": sum(1 for c in r.claims if c.holds is True),
                                    "not_hold": sum(1 for c in r.claims if c.holds is False),
@@ -134,8 +143,8 @@ def write_outputs(results: Sequence[ChapterResult], out_dir: Path,
                   json.dumps({"meta": meta | {"summary": summary}, "claims": claims,
                               "chapters": chapters, "chapters_format": CHAPTERS_FORMAT},
                              indent=2))
-    write_atomic(out_dir / "report.md", _markdown(results, meta, summary, files))
-    write_atomic(out_dir / "report.html", _html(results, meta, summary, pngs, files, out_dir))
+    write_atomic(out_dir / "report.md", _markdown(results, meta, counts, files))
+    write_atomic(out_dir / "report.html", _html(results, meta, counts, pngs, files, out_dir))
     summary["out_dir"] = str(out_dir)
     return summary
 
@@ -156,9 +165,10 @@ def _markdown(results: Sequence[ChapterResult], meta: dict[str, Any],
     for r in results:
         for c in r.claims:
             m = _fmt_measured(c.measured) + (f" {c.unit}" if c.unit else "")
-            f = files.get(c.figure or "")
+            fig_file = files.get(c.figure or "")
             lines.append(f"| `{c.id}` | {_md_cell(c.thesis)} | {_md_cell(m)} | "
-                         f"{_verdict(c.holds)} | {f'[{c.figure}]({f})' if f else ''} |")
+                         f"{_verdict(c.holds)} | "
+                         f"{f'[{c.figure}]({fig_file})' if fig_file else ''} |")
     for r in results:
         lines += ["", f"## {r.title}", ""]
         if r.notes:
@@ -204,8 +214,8 @@ def _html(results: Sequence[ChapterResult], meta: dict[str, Any], summary: dict[
     toc = ["<nav id='toc'><h2>Contents</h2><ol>",
            "<li><a href='#claims'>All claims</a></li>"]
     for r in results:
-        sub = "".join(f"<li><a href='#{_anchor('fig', f.name)}'>{e(f.name)}</a></li>"
-                      for f in [*r.figures, *r.media])
+        sub = "".join(f"<li><a href='#{_anchor('fig', name)}'>{e(name)}</a></li>"
+                      for name in [*(f.name for f in r.figures), *(m.name for m in r.media)])
         toc.append(f"<li><a href='#{_anchor('ch', r.chapter)}'>{t(r.title)}</a> "
                    f"({len(r.claims)} claims)" + (f"<ol>{sub}</ol>" if sub else "") + "</li>")
     toc.append("</ol></nav>")
@@ -272,22 +282,33 @@ def load_results(out_dir: Path) -> tuple[list[ChapterResult], dict[str, Any]] | 
         raise ValueError(f"{path} is not readable JSON ({exc})") from None
     if not isinstance(data, dict) or data.get("chapters_format") != CHAPTERS_FORMAT:
         raise ValueError(f"{path} has no chapter records (written by an older flexhinf)")
-    fields = ("id", "thesis", "measured", "unit", "holds", "how", "figure")
     out = []
     claims_by_ch = _claims_by_chapter(data)
     for key, rec in data["chapters"].items():
         out.append(ChapterResult(
             chapter=key, title=str(rec.get("title", key)),
-            claims=[Claim(**({k: c.get(k) for k in fields}
-                             | {"figure": _figure_name(c.get("figure"))}))
-                    for c in claims_by_ch.get(key, [])],
-            figures=[FigureOut(f["name"], None, f.get("caption", "")) for f in
-                     rec.get("figures", [])], notes=str(rec.get("notes", "")),
-            media=[MediaOut(str(mo.get("name") or Path(mo["file"]).stem), mo["file"],
-                            str(mo.get("caption", "")))
+            claims=[_claim(c, path) for c in claims_by_ch.get(key, [])],
+            figures=[FigureOut(name=f["name"], figure=None, caption=f.get("caption", ""))
+                     for f in rec.get("figures", [])], notes=str(rec.get("notes", "")),
+            media=[MediaOut(name=str(mo.get("name") or Path(mo["file"]).stem),
+                            file=mo["file"], caption=str(mo.get("caption", "")))
                    for mo in rec.get("media", [])
                    if isinstance(mo, dict) and _safe_file(mo.get("file"))]))
     return out, data.get("meta", {})
+
+
+def _claim(rec: dict[str, Any], path: Path) -> Claim:
+    """A claim of claims.json back as a :class:`Claim` (its text fields must be strings)."""
+    text = {}
+    for k in ("id", "thesis", "unit", "how"):
+        v = rec.get(k)
+        if not isinstance(v, str):
+            raise ValueError(f"{path}: claim {rec.get('id')!r} has no text field {k!r} (got "
+                             f"{v!r}); it was not written by flexhinf")
+        text[k] = v
+    return Claim(id=text["id"], thesis=text["thesis"], measured=rec.get("measured"),
+                 unit=text["unit"], holds=rec.get("holds"), how=text["how"],
+                 figure=_figure_name(rec.get("figure")))
 
 
 def _safe_file(name: Any) -> bool:
@@ -296,9 +317,9 @@ def _safe_file(name: Any) -> bool:
         and not name.startswith(".")
 
 
-def _claims_by_chapter(data: dict[str, Any]) -> dict[str, list[dict]]:
+def _claims_by_chapter(data: dict[str, Any]) -> dict[str, list[dict[str, Any]]]:
     """Claims grouped by the chapter that produced them (recorded in ``chapter``)."""
-    out: dict[str, list[dict]] = {}
+    out: dict[str, list[dict[str, Any]]] = {}
     for c in data.get("claims", []):
         out.setdefault(str(c.get("chapter", "")), []).append(c)
     return out
