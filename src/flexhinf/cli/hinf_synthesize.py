@@ -17,6 +17,7 @@ from ._common import dump_json
 
 if TYPE_CHECKING:
     import numpy as np
+    from numpy.typing import NDArray
 
 PLANT_KEYS = ("A", "B", "C", "D")
 
@@ -42,7 +43,7 @@ def add_parser(hs: argparse._SubParsersAction) -> None:
     q.set_defaults(func=run)
 
 
-def _read_plant(path: str) -> dict[str, np.ndarray]:
+def _read_plant(path: str) -> dict[str, NDArray[np.float64]]:
     import numpy as np
 
     from ..hji.spec_files import read_mat, read_npz, read_toml

@@ -5,14 +5,20 @@ from __future__ import annotations
 
 import argparse
 import math
+from typing import TYPE_CHECKING
 
 import numpy as np
+from numpy.typing import NDArray
 
 from ..exceptions import ArgumentError
 from ._common import dump_json
 
+if TYPE_CHECKING:
+    from ..hji.spec import LoadedSpec
 
-def run_measured(args: argparse.Namespace, spec: object, X: np.ndarray | None) -> int:
+
+def run_measured(args: argparse.Namespace, spec: LoadedSpec, X: NDArray[np.float64] | None
+                 ) -> int:
     """Design, print (text / json) and optionally write (``--output``) the controller."""
     from ..hji.output_feedback import design_observer_controller
     from ..hji.output_feedback_files import write_observer_controller

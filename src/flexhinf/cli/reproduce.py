@@ -10,9 +10,17 @@ import platform
 import subprocess
 import sys
 import time
+from collections.abc import Callable
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 from .._version import __version__
+
+if TYPE_CHECKING:
+    from ..experiments.base import ChapterResult, Mode
+
+    #: the chapters and meta record of an existing claims.json
+    Loaded = tuple[list[ChapterResult], dict[str, Any]]
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -180,7 +188,7 @@ def run(args: argparse.Namespace) -> int:
     from ..report import write_outputs
     from ..report.render import load_results, save_figures
 
-    mode = "fast" if args.fast else "full" if args.full else "default"
+    mode: Mode = "fast" if args.fast else "full" if args.full else "default"
     mods = available()
     keys = list(mods)
     if args.only:
@@ -201,7 +209,7 @@ def run(args: argparse.Namespace) -> int:
         from ..sim.sweep import check_scheduler
 
         check_scheduler(args.scheduler)  # fail fast, not after the first chapters
-    kept = _previous(out, keys, mode, args, load_results, CHAPTERS)
+    kept = _previous(out, keys, mode, args, load_results)
     t0 = time.perf_counter()
     results = []
     pngs: dict[str, bytes] = {}
@@ -218,8 +226,12 @@ def run(args: argparse.Namespace) -> int:
             bar.set_postfix_str(key)
             if log is not None:
                 log.chapter(key)
-            prog = ((lambda msg, key=key: bar.set_postfix_str(f"{key}: {msg}")) if tty
-                    else log.message)  # type: ignore[union-attr]
+
+            def on_tty(msg: str, key: str = key) -> None:
+                bar.set_postfix_str(f"{key}: {msg}")
+
+            # log is None exactly on a terminal
+            prog: Callable[[str], None] = log.message if log is not None else on_tty
             ctx = RunContext(mode=mode, out_dir=out, jobs=args.jobs, scheduler=args.scheduler,
                              progress=prog, show_progress=tty)
             t = time.perf_counter()
@@ -265,8 +277,8 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-def _previous(out: Path, keys: list[str], mode: str, args: argparse.Namespace, load_results,
-              chapters) -> tuple | None:
+def _previous(out: Path, keys: list[str], mode: Mode, args: argparse.Namespace,
+              load_results: Callable[[Path], Loaded | None]) -> Loaded | None:
     """Chapters of an existing report in ``out`` that an ``--only`` run keeps (merge).
 
     Refuses (before anything runs) when the existing claims.json cannot be merged with or

@@ -91,7 +91,7 @@ def run(args: argparse.Namespace) -> int:
                     progress=not args.no_progress and sys.stderr.isatty(),
                     retry_errors=args.retry_errors, allow_code=args.allow_code,
                     max_runs=max_runs)
-    counts = ", ".join(f"{k}: {v}" for k, v in sorted(res.by_status().items()))
+    per_status = ", ".join(f"{k}: {v}" for k, v in sorted(res.by_status().items()))
     print(f"sweep {spec.name!r}: {res.total} run(s), {res.skipped} already done, {res.ran} run "
-          f"now in {res.wall_time:.1f} s ({counts}); db: {db}")
+          f"now in {res.wall_time:.1f} s ({per_status}); db: {db}")
     return 0
