@@ -25,6 +25,7 @@ from typing import Any
 
 import numpy as np
 import sympy as sp
+from numpy.typing import ArrayLike, NDArray
 
 from ..analysis.certified import certified_sublevel
 from ..analysis.rates import certified_rate, measured_rate
@@ -41,9 +42,9 @@ GAMMA45 = 1.0
 
 
 # ------------------------------------------------------------------ example 4.5
-def _bound_abs_poly(coeffs: np.ndarray, R: float) -> float:
+def _bound_abs_poly(coeffs: ArrayLike, R: float) -> float:
     """sup_{|x| <= R} |sum_k c_k x^k| <= sum_k |c_k| R^k."""
-    return float(sum(abs(c) * R**k for k, c in enumerate(coeffs)))
+    return float(sum(abs(c) * R**k for k, c in enumerate(np.asarray(coeffs, dtype=float))))
 
 
 def ex45(orders: tuple[int, ...], n_cert: int) -> dict[str, Any]:
@@ -68,15 +69,16 @@ def ex45(orders: tuple[int, ...], n_cert: int) -> dict[str, Any]:
             c = np.zeros(N + 1)
             e, co = zs.value.to_monomials()
             c[e[:, 0]] = co[:, 0]
-            q1 = np.polynomial.polynomial.polyder(c)[1:]  # V_N'(x)/x (V_N' has no constant)
+            # V_N'(x)/x (V_N' has no constant)
+            q1 = np.asarray(np.polynomial.polynomial.polyder(c)[1:], dtype=np.float64)
             q1p = np.polynomial.polynomial.polyder(q1)
             lip = _bound_abs_poly(q1p, R) * h_max + _bound_abs_poly(q1, R) * hp_max
             vmap = zs.value_map()
 
-            def V(X: np.ndarray, vmap: PolyMap = vmap) -> np.ndarray:
+            def V(X: NDArray[np.float64], vmap: PolyMap = vmap) -> NDArray[np.float64]:
                 return vmap.batch(X)[:, 0]
 
-            def G(X: np.ndarray, q1: np.ndarray = q1) -> np.ndarray:
+            def G(X: NDArray[np.float64], q1: NDArray[np.float64] = q1) -> NDArray[np.float64]:
                 x_ = X[:, 0]
                 return (np.polynomial.polynomial.polyval(x_, q1)
                         * -(1 - np.arctan(x_) ** 2 / g**2))
@@ -111,7 +113,7 @@ def _loop_of(cfg: dict[str, Any], degree: int) -> tuple[PolynomialLoop, tuple[st
     return polynomial_loop(f, names=prob.state_names), tuple(prob.state_names)
 
 
-def _simulate_grid(loop: PolynomialLoop, X0: np.ndarray, T: float) -> np.ndarray:
+def _simulate_grid(loop: PolynomialLoop, X0: NDArray[np.float64], T: float) -> NDArray[np.float64]:
     """Converged (True) / not, by fixed-step RK4 on the whole batch (polynomial loop).
 
     dt = min(0.02, 0.25 / max |lambda(A)|); a trajectory is stopped as diverged once
@@ -160,7 +162,7 @@ def regulator_case(cfg: dict[str, Any], *, slice_idx: tuple[int, int], zubov_ord
     out["zubov"] = zub
     # SOS certificate of V_2 (quadratic: no ball needed)
     lv = zub[0]["level"]
-    sos = []
+    sos: list[dict[str, Any]] = []  # JSON records (cached)
     cert2 = None
     if sos_rtol is not None:
         # a sampled point with dV/dt >= 0 at V_2 just above lv bounds every certifiable level,
@@ -242,8 +244,9 @@ def run(ctx: RunContext) -> ChapterResult:
     """Claims cert.* (an extension) and one figure per case."""
     import matplotlib.pyplot as plt
 
-    res = ChapterResult("cert", "Extension: certified domains of attraction and decay rates "
-                                "(Zubov series, SOS certificates; thesis Ch. 8 future work)")
+    res = ChapterResult(chapter="cert",
+                        title="Extension: certified domains of attraction and decay rates "
+                              "(Zubov series, SOS certificates; thesis Ch. 8 future work)")
     orders45 = ctx.resolution((2, 4, 8), (2, 4, 6, 8, 12), (2, 4, 6, 8, 12, 16))
     n_cert = ctx.resolution(4001, 20001, 40001)
     ctx.progress("cert: example 4.5")
@@ -297,12 +300,16 @@ def run(ctx: RunContext) -> ChapterResult:
     }
     for key, (cfg, sl, zo, srt, quartic, rate) in cases.items():
         ctx.progress(f"cert: {key} regulator loop")
+
+        def case(cfg: dict[str, Any] = cfg, sl: tuple[int, int] = sl, zo: tuple[int, ...] = zo,
+                 srt: float | None = srt, quartic: bool = quartic,
+                 rate: bool = rate) -> dict[str, Any]:
+            return regulator_case(cfg, slice_idx=sl, zubov_orders=zo, n_grid=n_grid,
+                                  n_dirs=ctx.resolution(300, 600, 3000), sos_rtol=srt,
+                                  sos_quartic=quartic, rate=rate, T=10.0)
+
         d = ctx.cached({"cert": key, "cfg": cfg, "sl": list(sl), "zo": list(zo),
-                        "n": n_grid, "s": srt, "q": quartic, "r": rate, "v": 3},
-                       lambda cfg=cfg, sl=sl, zo=zo, srt=srt, quartic=quartic, rate=rate:
-                       regulator_case(cfg, slice_idx=sl, zubov_orders=zo, n_grid=n_grid,
-                                      n_dirs=ctx.resolution(300, 600, 3000), sos_rtol=srt,
-                                      sos_quartic=quartic, rate=rate, T=10.0))
+                        "n": n_grid, "s": srt, "q": quartic, "r": rate, "v": 3}, case)
         names = d["names"]
         sos = d["sos"]
         ok = all(s["status"] == "ok" and (s["margin"] or 0) > 0 for s in sos)
@@ -382,7 +389,8 @@ def _fig45(plt: Any, d: dict[str, Any]) -> FigureOut:
     a2.set_ylabel("half-width |x| <")
     a2.legend(fontsize=7)
     fig.tight_layout()
-    return FigureOut("fig_cert_ex45", fig, "Example 4.5 worst-case loop: Zubov W_N of "
+    return FigureOut(name="fig_cert_ex45", figure=fig,
+                     caption="Example 4.5 worst-case loop: Zubov W_N of "
                      "increasing order and the estimated / certified intervals vs the exact "
                      "domain of attraction (extension).")
 
@@ -413,6 +421,7 @@ def _fig_slice(plt: Any, key: str, d: dict[str, Any]) -> FigureOut:
     ax.set_title(f"{key}: regions on a 2-D slice (other states 0)")
     ax.legend(fontsize=7, loc="upper right")
     fig.tight_layout()
-    return FigureOut(f"fig_cert_{key}", fig, f"{key} third-order regulator, design-model "
+    return FigureOut(name=f"fig_cert_{key}", figure=fig,
+                     caption=f"{key} third-order regulator, design-model "
                      "polynomial closed loop: empirical region, Zubov estimates and "
                      "SOS-certified sets on a slice (extension).")

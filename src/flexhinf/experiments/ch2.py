@@ -31,7 +31,7 @@ def run(ctx: RunContext) -> ChapterResult:
     """Model claims: frequencies, damping ratios, poles, mass-matrix consistency."""
     import matplotlib.pyplot as plt
 
-    res = ChapterResult("ch2", "Chapter 2 / Appendix A: the flexible-link model")
+    res = ChapterResult(chapter="ch2", title="Chapter 2 / Appendix A: the flexible-link model")
     params = ArmParameters()
     ms = compute_modes(params, 6)
     arm = ArmModel.from_params(params, modes=6)
@@ -135,8 +135,9 @@ def run(ctx: RunContext) -> ChapterResult:
                 ylabel="damping ratio")
     axes[2].legend()
     axes[2].grid(alpha=0.3, which="both")
-    res.figures.append(FigureOut("fig2_modes", fig,
-                                 "Mode shapes, frequencies and damping ratios of the default arm "
+    res.figures.append(FigureOut(name="fig2_modes", figure=fig,
+                                 caption="Mode shapes, frequencies and damping ratios of the "
+                                 "default arm "
                                  "vs Table A.2 (black squares: printed values)."))
     res.notes = (
         "Table A.1 is not internally consistent: rho = 1 kg/m disagrees with m_b / L0 = "

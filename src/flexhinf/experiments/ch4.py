@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 
@@ -61,6 +63,7 @@ def domains(gamma: float = 1.0, weight: float = 1.0, *, n_grid: int = 3000,
         "worst_case_exact": wc.radius, "worst_case_exact_limited": wc.limited,
     }
     rows = []
+    lyap_a: list[float] = []  # the tightest a(s) of each order (s = order + 1)
     for k in orders:
         a = V.domain_truncated_storage(ex, k, n_grid=n_grid)
         b = V.domain_best_storage(ex, k, n_grid=n_grid)
@@ -70,13 +73,14 @@ def domains(gamma: float = 1.0, weight: float = 1.0, *, n_grid: int = 3000,
                "attraction": w.radius, "attraction_limited": w.limited}
         if lyapunov:
             c = V.lyapunov_estimate(ex, k + 1)
+            lyap_a.append(c.a)
             row.update(lyapunov=c.k0_hat, lyapunov_a=c.a,
                        lyapunov_a1=V.lyapunov_estimate(ex, k + 1, a=1.0).k0_hat)
         rows.append(row)
     if lyapunov:
-        a_common = max(r["lyapunov_a"] for r in rows)
-        for r in rows:
-            r["lyapunov_common"] = V.lyapunov_estimate(ex, r["order"] + 1, a=a_common).k0_hat
+        a_common = max(lyap_a)
+        for r, k in zip(rows, orders, strict=True):
+            r["lyapunov_common"] = V.lyapunov_estimate(ex, k + 1, a=a_common).k0_hat
         out["a_common"] = a_common
     out["orders"] = rows
     return out
@@ -92,10 +96,9 @@ def lemma_b1(a_values: tuple[float, ...], s_values: tuple[int, ...] = tuple(rang
 
 def run(ctx: RunContext) -> ChapterResult:
     """Claims ch4.domain.* and the gamma / weighting effects, with figures."""
-    import matplotlib.pyplot as plt
-
     n_grid = ctx.resolution(600, 3000, 12000)
-    res = ChapterResult("ch4", "Chapter 4: domain of validity of nonlinear H-infinity control")
+    res = ChapterResult(chapter="ch4",
+                        title="Chapter 4: domain of validity of nonlinear H-infinity control")
     ctx.progress("domains gamma = 1")
     d = ctx.cached({"ch4": "domains", "gamma": 1.0, "n": n_grid},
                    lambda: domains(1.0, n_grid=n_grid))
@@ -263,8 +266,8 @@ def run(ctx: RunContext) -> ChapterResult:
             "inequality with theta^2, so the domain cannot depend on theta; computed as for "
             "ch4.weighting; holds if the three domains agree within 1e-9 (spread "
             f"{float(np.ptp(bw)):.2g})"))
-    res.figures.append(_fig_domains(plt, d))
-    res.figures.append(_fig_gamma(plt, gammas, gd))
+    res.figures.append(_fig_domains(d))
+    res.figures.append(_fig_gamma(gammas, gd))
     res.notes = _notes(d, rows, gammas, b3, b3_lim, weights, bo, bo_lim, bw)
     return res
 
@@ -317,10 +320,12 @@ def _notes(d: dict, rows: dict, gammas: tuple, b3: list, b3_lim: list, weights: 
     return "  ".join(parts)
 
 
-def _fig_domains(plt: object, d: dict) -> FigureOut:
+def _fig_domains(d: dict[str, Any]) -> FigureOut:
+    import matplotlib.pyplot as plt
+
     rows = d["orders"]
     ks = [r["order"] for r in rows]
-    fig, ax = plt.subplots(figsize=(7.5, 5.6))  # type: ignore[attr-defined]
+    fig, ax = plt.subplots(figsize=(7.5, 5.6))
     w = 0.25
     x = np.arange(len(ks))
     ax.bar(x - w, [r["truncated"] for r in rows], w, label="(a) truncated storage")
@@ -341,15 +346,18 @@ def _fig_domains(plt: object, d: dict) -> FigureOut:
     ax.set_title("Domain of validity of the HJI inequality, example 4.5 (gamma = 1)")
     ax.legend(fontsize=7, ncol=2, loc="upper center", bbox_to_anchor=(0.5, -0.14))
     fig.tight_layout()
-    return FigureOut("fig4_domains", fig, "Domain of validity vs controller order by three "
+    return FigureOut(name="fig4_domains", figure=fig,
+                     caption="Domain of validity vs controller order by three "
                      "methods, with the exact and linear closed forms; the Lyapunov estimate "
                      "(c) with one constant a for all s (monotone by Lemma B.1) and, as "
                      "markers, with the tightest a(s) for each s; red stars: the Lyapunov "
                      "estimates printed in Sec. 4.5, red plus: the printed linear domain 0.85.")
 
 
-def _fig_gamma(plt: object, gammas: tuple, gd: list) -> FigureOut:
-    fig, ax = plt.subplots(figsize=(6, 4))  # type: ignore[attr-defined]
+def _fig_gamma(gammas: Sequence[float], gd: list[dict[str, Any]]) -> FigureOut:
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6, 4))
     ax.plot(gammas, [g["exact_closed_form"] for g in gd], "k--", label="exact tan(gamma)")
     ax.plot(gammas, [g["orders"][0]["best"] for g in gd], "o-", label="linear (b)")
     ax.plot(gammas, [g["orders"][1]["best"] for g in gd], "s-", label="order 3 (b)")
@@ -358,4 +366,4 @@ def _fig_gamma(plt: object, gammas: tuple, gd: list) -> FigureOut:
     ax.set_title("Effect of gamma on the domain of validity (Theorem 4.2)")
     ax.legend()
     fig.tight_layout()
-    return FigureOut("fig4_gamma", fig, "Domain of validity vs gamma.")
+    return FigureOut(name="fig4_gamma", figure=fig, caption="Domain of validity vs gamma.")

@@ -58,8 +58,9 @@ def run(ctx: RunContext) -> ChapterResult:
     """The ``.exact`` claims (extension beyond the thesis)."""
     from ..models.exact_beam import exudyn_available
 
-    out = ChapterResult("exact", "Extension: Ch. 5 / Ch. 7 large steps on a geometrically "
-                        "exact beam (Exudyn)")
+    out = ChapterResult(chapter="exact",
+                        title="Extension: Ch. 5 / Ch. 7 large steps on a geometrically "
+                              "exact beam (Exudyn)")
     if not exudyn_available():
         out.notes = ("Skipped: the exact-beam truth model needs the optional engine Exudyn "
                      "(`pip install flexhinf[truth]`).")
@@ -69,8 +70,10 @@ def run(ctx: RunContext) -> ChapterResult:
     for ch, order, sname, amp, thesis, th_stable in cases:
         ctx.progress(f"exact beam: {ch} {_name(order)} {sname} step")
         key = {"exp": "exact", "ch": ch, "order": order, "amp": amp, "h": horizon}
-        r = ctx.cached(key, lambda ch=ch, order=order, amp=amp: _run_case(ch, order, amp,
-                                                                          horizon))
+        def case(ch: str = ch, order: int = order, amp: float = amp) -> dict[str, Any]:
+            return _run_case(ch, order, amp, horizon)
+
+        r = ctx.cached(key, case)
         verdict = "stable" if r["stable"] else f"not stable ({r['status']})"
         peak = r["peak"]
         holds = None if r["status"] == "integration_failed" else (r["stable"] == th_stable)
@@ -112,8 +115,10 @@ def _coarse_search(ctx: RunContext, horizon: float) -> list[Claim]:
             key = {"exp": "exact", "ch": "ch5", "order": order, "amp": amp,
                    "h": horizon}
             ctx.progress(f"exact beam scan: ch5 {_name(order)} {amp:.4g} rad")
-            r = ctx.cached(key, lambda order=order, amp=amp: _run_case("ch5", order, amp,
-                                                                       horizon))
+            def scan_case(order: int = order, amp: float = amp) -> dict[str, Any]:
+                return _run_case("ch5", order, amp, horizon)
+
+            r = ctx.cached(key, scan_case)
             if not r["stable"]:
                 first_fail = amp
                 break

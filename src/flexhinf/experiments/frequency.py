@@ -16,6 +16,7 @@ import math
 from typing import Any
 
 import numpy as np
+from numpy.typing import NDArray
 
 from ..linear.appendix_d import load_appendix_d
 from ..linear.frequency import FrequencyResponse, frequency_response
@@ -31,7 +32,7 @@ EXT = "Extension (not a thesis figure): "
 SPLIT_I = 4  # first unmodeled mode of the Ch. 6 designs (plant = modes 1..3)
 
 
-def grid(n: int, resonances: np.ndarray) -> np.ndarray:
+def grid(n: int, resonances: NDArray[np.float64]) -> NDArray[np.float64]:
     """Log grid on [1e-2, 1e4] rad/s plus 41 points around each lightly damped resonance
     (so a sampled peak of a mode with damping ratio ~0.01 is resolved)."""
     w = [np.logspace(-2, 4, n)]
@@ -49,7 +50,7 @@ def _major_only(ax: Any) -> None:
     ax.grid(alpha=0.3, which="major")
 
 
-def _resonances(A: np.ndarray) -> np.ndarray:
+def _resonances(A: NDArray[np.float64]) -> NDArray[np.float64]:
     lam = np.linalg.eigvals(A)
     lam = lam[lam.imag > 1e-9]
     return np.sort(np.abs(lam) * np.sqrt(np.maximum(
@@ -60,8 +61,9 @@ def run(ctx: RunContext) -> ChapterResult:
     """Frequency-domain figures and their consistency claims."""
     import matplotlib.pyplot as plt
 
-    res = ChapterResult("freq", "Extension: frequency domain (plant, unmodeled dynamics, "
-                                "Ch. 6 closed loops)")
+    res = ChapterResult(chapter="freq",
+                        title="Extension: frequency domain (plant, unmodeled dynamics, "
+                              "Ch. 6 closed loops)")
     n = ctx.resolution(300, 800, 2000)
     mm = modal_model(default_arm(6))
     s = mm.split(SPLIT_I)
@@ -138,7 +140,7 @@ def _closed_loops(mm: Any, s: Any, d: Any) -> dict[str, Any]:
     return out
 
 
-def _bode(plt: Any, frs: dict[str, FrequencyResponse], omega: np.ndarray) -> FigureOut:
+def _bode(plt: Any, frs: dict[str, FrequencyResponse], omega: NDArray[np.float64]) -> FigureOut:
     fig, (a1, a2) = plt.subplots(2, 1, figsize=(8.5, 6.5), sharex=True,
                                  constrained_layout=True)
     for (lab, fr), ls in zip(frs.items(), ("-", "--", ":")):
@@ -154,7 +156,8 @@ def _bode(plt: Any, frs: dict[str, FrequencyResponse], omega: np.ndarray) -> Fig
     a1.legend(fontsize=8)
     for a in (a1, a2):
         _major_only(a)
-    return FigureOut("figF_plant", fig, EXT + "Bode diagram of torque -> tip position: the "
+    return FigureOut(name="figF_plant", figure=fig,
+                     caption=EXT + "Bode diagram of torque -> tip position: the "
                      "6-mode model, the plant (6.11) with modes 1-3 and the printed App. D "
                      "system; grey lines: the coupled mode frequencies w_i of our model.")
 
@@ -173,12 +176,13 @@ def _unmodeled(plt: Any, fr: FrequencyResponse, un: Any, frd: FrequencyResponse,
            ylim=(max(1e-9, 1e-4 * un.exact), None))
     ax.legend(fontsize=8)
     _major_only(ax)
-    return FigureOut("figF_unmodeled", fig, EXT + "gain of the unmodeled dynamics "
+    return FigureOut(name="figF_unmodeled", figure=fig,
+                     caption=EXT + "gain of the unmodeled dynamics "
                      "Delta = (A_v, B_v, C_v) of (6.12) (modes 4-6 to the plant's tip row), "
                      "our model and App. D, with their H-infinity norms and the bound (6.15).")
 
 
-def _closed(plt: Any, loops: dict[str, Any], w: np.ndarray) -> FigureOut:
+def _closed(plt: Any, loops: dict[str, Any], w: NDArray[np.float64]) -> FigureOut:
     fig, (a1, a2) = plt.subplots(2, 1, figsize=(8.5, 7), sharex=True, constrained_layout=True)
     for (lab, cl), ls in zip(loops.items(), ("-", "--", "-", "--")):
         fr = frequency_response(cl, omega=w)
@@ -191,7 +195,8 @@ def _closed(plt: Any, loops: dict[str, Any], w: np.ndarray) -> FigureOut:
     for a in (a1, a2):
         a.legend(fontsize=7)
         _major_only(a)
-    return FigureOut("figF_closed", fig, EXT + "singular values of r -> [y; u] and the "
+    return FigureOut(name="figF_closed", figure=fig,
+                     caption=EXT + "singular values of r -> [y; u] and the "
                      "tracking-error gain |1 - T_ry| of the Ch. 6 closed loops: our Theorem 6.3 "
                      "and standard redesigns on the 6-mode model, the printed App. D "
                      "controllers on the printed system (a notch of |1 - T_ry| marks an "

@@ -13,7 +13,7 @@ from scipy.optimize import brentq
 
 from ..models.arm import ArmModel
 from ..models.rotating import prescribed_hub_response, spin_frequencies, spinup_motion
-from ..params import ArmParameters, DampingSpec
+from ..params import ArmParameters, DampingSpec, ModelKind
 from .base import ChapterResult, Claim, FigureOut, RunContext
 
 #: Wright, Smith, Thompson & Worley (1982), J. Appl. Mech. 49 (as quoted in issue 10): out-of-plane
@@ -64,7 +64,8 @@ def run(ctx: RunContext) -> ChapterResult:
     """Rotating-beam table, spin-up, Campbell diagram and validity limit (all extensions)."""
     import matplotlib.pyplot as plt
 
-    res = ChapterResult("models", "Extension: the stiffened model (centrifugal stiffening)")
+    res = ChapterResult(chapter="models",
+                        title="Extension: the stiffened model (centrifugal stiffening)")
 
     # ------------------------------------------------------------ rotating-beam table
     m_tab = 12
@@ -101,8 +102,8 @@ def run(ctx: RunContext) -> ChapterResult:
     mode_set = ctx.resolution((2, 3), (2, 4), (2, 4, 6))
     rates = (4.0, 10.0)
 
-    def spin(kind: str, modes: int, Os: float) -> list[float]:
-        arm = ArmModel.from_params(p, modes=modes, kind=kind,  # type: ignore[arg-type]
+    def spin(kind: ModelKind, modes: int, Os: float) -> list[float]:
+        arm = ArmModel.from_params(p, modes=modes, kind=kind,
                                    link_centrifugal=True, friction=False)
         r = prescribed_hub_response(arm, spinup_motion(Os, 15.0), te, rtol=1e-8, atol=1e-10)
         return r.tip_deflection.tolist()
@@ -110,12 +111,19 @@ def run(ctx: RunContext) -> ChapterResult:
     runs: dict[str, list[float]] = {}
     for Os in rates:
         for m in mode_set:
+            def stiffened(m: int = m, Os: float = Os) -> list[float]:
+                return spin("stiffened", m, Os)
+
             runs[f"stiffened/{m}/{Os:g}"] = ctx.cached(
                 {"exp": "models.spinup", "kind": "stiffened", "m": m, "Os": Os,
-                 "t": t_end}, lambda m=m, Os=Os: spin("stiffened", m, Os))
+                 "t": t_end}, stiffened)
+
+        def conventional(Os: float = Os) -> list[float]:
+            return spin("thesis", 3, Os)
+
         runs[f"conventional/3/{Os:g}"] = ctx.cached(
             {"exp": "models.spinup", "kind": "conventional", "m": 3, "Os": Os, "t": t_end},
-            lambda Os=Os: spin("thesis", 3, Os))
+            conventional)
     mhi, mlo = mode_set[-1], mode_set[-2]
     peaks = {Os: float(np.max(np.abs(runs[f"stiffened/{mhi}/{Os:g}"]))) for Os in rates}
     res.claims.append(Claim(

@@ -21,9 +21,11 @@ Claim ids start with ``twolink.``; every ``how`` says EXTENSION.
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+from numpy.typing import NDArray
 
 from .base import ChapterResult, Claim, FigureOut, RunContext
 
@@ -118,10 +120,23 @@ def _mode_selection(ctx: RunContext) -> tuple[list[Claim], FigureOut]:
     ax.set_ylabel("plant modes of link 2")
     ax.set_title("generalised 6.5.1: Step 5 passes (green)")
     ax.legend(fontsize=8)
-    return claims, FigureOut("twolink_mode_selection", fig,
-                             "Mode selection 6.5.1 generalised to plant modes per link: which "
+    return claims, FigureOut(name="twolink_mode_selection", figure=fig,
+                             caption="Mode selection 6.5.1 generalised to plant modes per link: "
+                             "which "
                              "(link 1, link 2) plant-mode vectors pass the joint Step 5 test "
                              "(extension).")
+
+
+@dataclass(frozen=True)
+class _Blowup:
+    """Terminal event of solve_ivp: a joint angle reaches ``limit`` rad (the run diverged)."""
+
+    limit: float
+    n_links: int
+    terminal: bool = True
+
+    def __call__(self, t: float, z: NDArray[np.float64]) -> float:
+        return self.limit - float(np.max(np.abs(z[:self.n_links])))
 
 
 def _step(arm, s, reg, ref: tuple[float, float], *, keep: bool = False) -> dict[str, Any]:
@@ -135,7 +150,7 @@ def _step(arm, s, reg, ref: tuple[float, float], *, keep: bool = False) -> dict[
     tip_rows = [arm.delta_slice(i) for i in range(2)]
     L = [lk.length for lk in arm.params.links]
 
-    def f(t: float, z: np.ndarray) -> np.ndarray:
+    def f(t: float, z: NDArray[np.float64]) -> NDArray[np.float64]:
         x = z[:n]
         e = s.T_x @ x - xr
         u = reg.Dc @ e + reg.Cc @ z[n:]
@@ -193,7 +208,7 @@ def _poly_step(arm, design, reg, order: int, ref: tuple[float, float]) -> dict[s
     refa = np.asarray(ref, dtype=float)
     out = np.empty(n + nl)
 
-    def f(t: float, z: np.ndarray) -> np.ndarray:
+    def f(t: float, z: NDArray[np.float64]) -> NDArray[np.float64]:
         x = z[:n]
         np.subtract(x[pick], xr, out=sd[:nd])
         sd[nd:] = z[n:]
@@ -204,9 +219,7 @@ def _poly_step(arm, design, reg, order: int, ref: tuple[float, float]) -> dict[s
         np.subtract(x[:nl], refa, out=out[n:])
         return out.copy()
 
-    def blow(t: float, z: np.ndarray) -> float:
-        return 20.0 - float(np.max(np.abs(z[:nl])))
-    blow.terminal = True
+    blow = _Blowup(limit=20.0, n_links=nl)
 
     t_out = np.linspace(0.0, HORIZON, 501)
     sol = solve_ivp(f, (0.0, HORIZON), np.zeros(n + nl), method="LSODA", rtol=1e-6,
@@ -231,7 +244,8 @@ def run(ctx: RunContext) -> ChapterResult:
     from ..models.multilink_modal import frequencies_vs_configuration
     from ..models.multilink_params import de_luca_siciliano_1991
 
-    res = ChapterResult("twolink", "Extension: a planar two-link flexible arm (issue 16)")
+    res = ChapterResult(chapter="twolink",
+                        title="Extension: a planar two-link flexible arm (issue 16)")
     bench = MultiLinkModel.from_params(de_luca_siciliano_1991())
     ours = [bench.links[i].modes.omega / (2 * np.pi) for i in range(2)]
     dev = max(abs(float(ours[i][j]) - PAPER_HZ[i][j]) for i in range(2) for j in range(2))
@@ -259,8 +273,9 @@ def run(ctx: RunContext) -> ChapterResult:
     ax.set_ylabel("coupled frequency [Hz]")
     ax.set_title("De Luca-Siciliano two-link arm: frequencies vs configuration")
     ax.legend()
-    res.figures.append(FigureOut("twolink_frequencies", fig,
-                                 "Undamped coupled frequencies of the linearised two-link arm "
+    res.figures.append(FigureOut(name="twolink_frequencies", figure=fig,
+                                 caption="Undamped coupled frequencies of the linearised two-link "
+                                 "arm "
                                  "(free joints, 2 + 2 modes) vs the elbow angle (extension)."))
     spread = float(np.max(np.max(freqs, axis=0) / np.min(freqs, axis=0) - 1.0))
     res.claims.append(Claim(
@@ -291,8 +306,9 @@ def run(ctx: RunContext) -> ChapterResult:
     ax2.set_ylabel("joint angle [rad]")
     ax2.set_title("two-link arm, joint set-points, multi-output Thm 6.3 regulator")
     ax2.legend()
-    res.figures.append(FigureOut("twolink_step", fig2,
-                                 f"Nonlinear two-link arm (2 + 2 modes, joint friction) under "
+    res.figures.append(FigureOut(name="twolink_step", figure=fig2,
+                                 caption=f"Nonlinear two-link arm (2 + 2 modes, joint friction) "
+                                 f"under "
                                  f"the linear joint regulator for the set-point {ref0} rad "
                                  f"(extension)."))
     res.claims.append(Claim(
@@ -315,8 +331,10 @@ def run(ctx: RunContext) -> ChapterResult:
     for a, r2 in enumerate(g2):
         for b, r1 in enumerate(g1):
             ctx.progress(f"twolink map: ({r1:g}, {r2:g}) rad")
-            out = ctx.cached({"exp": "twolink", "step": [r1, r2], "h": HORIZON, "v": 1},
-                             lambda r1=r1, r2=r2: _step(arm, s, reg, (r1, r2)))
+            def step(r1: float = r1, r2: float = r2) -> dict[str, Any]:
+                return _step(arm, s, reg, (r1, r2))
+
+            out = ctx.cached({"exp": "twolink", "step": [r1, r2], "h": HORIZON, "v": 1}, step)
             grid[a, b] = 1.0 if out["settled"] else 0.0
     fig3, ax3 = plt.subplots(figsize=(5, 4))
     ax3.imshow(grid, origin="lower", cmap="RdYlGn", vmin=0, vmax=1, aspect="auto")
@@ -325,8 +343,9 @@ def run(ctx: RunContext) -> ChapterResult:
     ax3.set_xlabel("theta_1 set-point [rad]")
     ax3.set_ylabel("theta_2 set-point [rad]")
     ax3.set_title("settled (green) / not (red): linear joint regulator")
-    res.figures.append(FigureOut("twolink_map", fig3,
-                                 "Set-points from rest settled by the linear joint regulator "
+    res.figures.append(FigureOut(name="twolink_map", figure=fig3,
+                                 caption="Set-points from rest settled by the linear joint "
+                                 "regulator "
                                  "on the nonlinear two-link arm (extension; the nonlinear HJI "
                                  "regulator's map is not computed yet)."))
     frac = float(grid.mean())
@@ -350,7 +369,7 @@ def run(ctx: RunContext) -> ChapterResult:
     return res
 
 
-def _max_step_ray(run, direction: np.ndarray, a_max: float, steps: int) -> dict[str, Any]:
+def _max_step_ray(run, direction: NDArray[np.float64], a_max: float, steps: int) -> dict[str, Any]:
     """Largest step amplitude along ``direction`` (unit vector in the set-point plane) that
     ``run`` settles: the scan limit first (settled -> a lower bound at the limit), then
     ``steps`` bisections between 0 (at rest: settled by construction) and the limit.
@@ -419,8 +438,8 @@ def _hji_map(ctx: RunContext, arm) -> tuple[list[Claim], FigureOut]:
     claims = []
     res_txt = f"{a_max / 2**steps:.3g} rad"
     for order in (1, 3):
-        amp = [r["amplitude"] for r in rays[order]]
-        worst = float(min(amp))
+        ray_amps = [r["amplitude"] for r in rays[order]]
+        worst = float(min(ray_amps))
         per = ", ".join(f"{math.degrees(p):.0f} deg: {r['amplitude']:.3g}"
                         + (" (>=, scan limit)" if r["lower_bound"] else "")
                         for p, r in zip(phis, rays[order], strict=True))
@@ -443,8 +462,8 @@ def _hji_map(ctx: RunContext, arm) -> tuple[list[Claim], FigureOut]:
                  f"tip deflection at a settled amplitude {defl:.3g} L (beyond the "
                  f"small-deflection range of the assumed-modes model: docs/multilink.md)"),
             figure="twolink_map_hji"))
-    return claims, FigureOut("twolink_map_hji", fig,
-                             "Maximum stable step from rest along rays of the (theta_1, "
+    return claims, FigureOut(name="twolink_map_hji", figure=fig,
+                             caption="Maximum stable step from rest along rays of the (theta_1, "
                              "theta_2) set-point plane: the joint HJI regulator's linear part "
                              "vs order 3 (bisection; triangles: at the scan limit, lower "
                              "bounds) (extension).")
