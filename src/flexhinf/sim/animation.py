@@ -177,6 +177,7 @@ def animate(fr: ArmFrames, *, title: str = "", size: float = 4.5, dpi: int = 80)
         return link
 
     anim = FuncAnimation(fig, update, frames=len(fr.t), blit=False, repeat=False)
+    # a test hook on matplotlib's FuncAnimation (the stubs declare no such attribute)
     anim._flexhinf_update = update  # type: ignore[attr-defined]
     return anim
 

@@ -29,8 +29,10 @@ from scipy.linalg import expm
 
 from ..beam import ModeSet, compute_modes
 from ..exceptions import SimulationSetupError
+from ..models.arm import ArmModel
 from ..models.exact_beam import BeamState, ExactBeam, ExactBeamResult
-from .controllers import ControllerForm, as_controller
+from ..models.modal import ModalModel
+from .controllers import ControllerForm, Measurement, as_controller
 from .polynomial import poly_eval
 from .signals import Signal, as_signal, signal_value
 from .status import RunStatus, SettleSpec, run_status
@@ -117,9 +119,9 @@ class _Sampled:
         x = np.concatenate([[st.theta], st.delta[:md], [st.theta_dot], st.delta_dot[:md]])
         k = self.meas.kind
         if k == "design":
-            return self.meas.design_arm.to_design(x)  # type: ignore[attr-defined]
+            return _design_arm(self.meas).to_design(x)
         if k == "modal":
-            return self.meas.modal_model.T @ x  # type: ignore[attr-defined]
+            return _modal_model(self.meas).T @ x
         return x
 
     def __call__(self, st: BeamState) -> float:
@@ -146,12 +148,28 @@ class _Sampled:
         return u
 
 
+def _design_arm(meas: Measurement) -> ArmModel:
+    arm = meas.design_arm
+    if not isinstance(arm, ArmModel):
+        raise SimulationSetupError(f"measurement: a design measurement needs its ArmModel, got "
+                                   f"{type(arm).__name__}")
+    return arm
+
+
+def _modal_model(meas: Measurement) -> ModalModel:
+    mm = meas.modal_model
+    if not isinstance(mm, ModalModel):
+        raise SimulationSetupError(f"measurement: a modal measurement needs its ModalModel, "
+                                   f"got {type(mm).__name__}")
+    return mm
+
+
 def projection_modes(beam: ExactBeam, form: ControllerForm) -> ModeSet | None:
     """Mode set the beam's deflection is projected on for this controller."""
     meas = form.measurement
     assert meas is not None
     if meas.kind == "design":
-        return meas.design_arm.modes  # type: ignore[attr-defined]
+        return _design_arm(meas).modes
     md = meas.design_modes if meas.kind == "modal" else meas.n_coords // 2 - 1
     if md < 1:
         raise SimulationSetupError(
