@@ -21,7 +21,6 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Literal
 
 import numpy as np
 from numpy.typing import NDArray
@@ -32,9 +31,10 @@ from ..exceptions import SimulationSetupError
 from ..models.arm import ArmModel
 from ..models.exact_beam import BeamState, ExactBeam, ExactBeamResult
 from ..models.modal import ModalModel
+from .closed_loop import TorqueMode
 from .controllers import ControllerForm, Measurement, as_controller
 from .polynomial import poly_eval
-from .signals import Signal, as_signal, signal_value
+from .signals import Signal, SignalLike, as_signal, signal_value
 from .status import RunStatus, SettleSpec, run_status
 
 
@@ -178,10 +178,10 @@ def projection_modes(beam: ExactBeam, form: ControllerForm) -> ModeSet | None:
     return compute_modes(beam.params, int(md))
 
 
-def simulate_exact(beam: ExactBeam, controller: object, *, reference: object,
+def simulate_exact(beam: ExactBeam, controller: object, *, reference: SignalLike,
                    t_final: float, dt_out: float = 0.01, step: float = 1e-3,
                    torque_limit: float = math.inf,
-                   torque_mode: Literal["saturate", "stop"] = "saturate",
+                   torque_mode: TorqueMode = "saturate",
                    divergence_bound: float = 1e6) -> ExactLoopResult:
     """Close the loop of ``controller`` (any kind of the protocol) around the exact beam.
 

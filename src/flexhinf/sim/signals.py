@@ -20,7 +20,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Literal, get_args
+from typing import Literal, Union, get_args
 
 import numpy as np
 from numba import njit
@@ -31,6 +31,9 @@ from ..validation import as_float_array, check_scalar
 
 #: the kinds of signal (module docstring)
 SignalKind = Literal["zero", "step", "sine", "table", "pulse"]
+#: what a reference / disturbance argument accepts (:func:`as_signal`): a Signal, a number
+#: (a step at t = 0) or None (zero)
+SignalLike = Union["Signal", float, None]
 #: integer code of each kind, read by the compiled kernel :func:`signal_eval`
 KIND_CODES: dict[SignalKind, int] = {"zero": 0, "step": 1, "sine": 2, "table": 3, "pulse": 4}
 
