@@ -38,3 +38,31 @@ def test_signals_built_by_keyword_evaluate_as_their_formulas():
     assert signals.sine(1.0, 2.0, offset=0.5)(0.0) == pytest.approx(0.5)
     tab = signals.table([0.0, 1.0], [0.0, 2.0]).scaled(2.0)
     assert tab(0.25) == pytest.approx(1.0)  # linear interpolation of (0, 0) - (1, 4)
+
+
+def _task(params):
+    return {"status": "settled", "metrics": {}}
+
+
+def test_unknown_executor_names_the_allowed_ones(tmp_path):
+    from flexhinf.sim.sweep import EXECUTORS, run_sweep
+
+    assert EXECUTORS == ("serial", "process", "dask")
+    with pytest.raises(ArgumentError, match="'thread'") as e:
+        run_sweep([{"i": 1}], _task, db=tmp_path / "s.sqlite",
+                  executor="thread")  # type: ignore[arg-type]
+    assert "'serial', 'process' or 'dask'" in str(e.value)
+    assert not (tmp_path / "s.sqlite").exists()  # refused before the database is made
+
+
+def test_a_task_that_raises_is_recorded_with_the_error_status(tmp_path):
+    from flexhinf.sim.sweep import ERROR_STATUS, run_sweep
+
+    res = run_sweep([{"i": 1}, {"i": 2}], _failing, db=tmp_path / "s.sqlite",
+                    executor="serial", progress=False)
+    assert ERROR_STATUS == "error"
+    assert res.errors == 2 and res.by_status() == {"error": 2}
+
+
+def _failing(params):
+    raise RuntimeError(f"boom {params['i']}")

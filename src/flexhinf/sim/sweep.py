@@ -40,7 +40,7 @@ import traceback
 from collections.abc import Callable, Iterable, Iterator, Mapping, Sized
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Literal
+from typing import Any, Final, Literal, get_args
 
 from ..exceptions import ArgumentError, ExecutorError, SweepSpecError
 from .store import RunRow, RunStore, run_key, versions
@@ -49,7 +49,12 @@ from .sweep_spec import DEFAULT_MAX_RUNS, SweepSpec, check_run_count, resolve_ta
 #: seconds between two checks of a pool worker that its parent is alive
 PARENT_POLL = 0.5
 
+#: where the runs execute (:func:`run_sweep`)
 Executor = Literal["serial", "process", "dask"]
+EXECUTORS: tuple[str, ...] = get_args(Executor)
+#: status recorded for a run whose task raised.  The other row statuses are the task's own
+#: (an open set: the built-in tasks return a :data:`~flexhinf.sim.status.RunStatus`)
+ERROR_STATUS: Final = "error"
 
 
 @dataclass(frozen=True)
@@ -85,7 +90,7 @@ def _call(func: Callable[[dict[str, Any]], Mapping[str, Any]], params: dict[str,
         metrics = dict(out.get("metrics", {}))
         msg = str(out.get("message", ""))
     except Exception as exc:  # recorded, the sweep goes on
-        status, metrics = "error", {}
+        status, metrics = ERROR_STATUS, {}
         msg = f"{type(exc).__name__}: {exc} | " + traceback.format_exc(limit=3).replace(
             "\n", " ")[-400:]
     return status, metrics, msg, t0, time.time()
@@ -184,7 +189,7 @@ def run_sweep(specs: Iterable[Mapping[str, Any]] | SweepSpec,
         raise ArgumentError(f"workers: must be a positive integer, got {workers!r}")
     if scheduler:
         executor = "dask"
-    if executor not in ("serial", "process", "dask"):
+    if executor not in EXECUTORS:
         raise ArgumentError(f"executor: must be 'serial', 'process' or 'dask', got "
                             f"{executor!r}")
     if not isinstance(connect_timeout, int | float) or not connect_timeout > 0:
@@ -216,7 +221,7 @@ def run_sweep(specs: Iterable[Mapping[str, Any]] | SweepSpec,
         raise
     with store:
         if retry_errors:
-            store.delete(r.key for r in store.rows(keys=order) if r.status == "error")
+            store.delete(r.key for r in store.rows(keys=order) if r.status == ERROR_STATUS)
         done = store.done_keys(order)
         pending = [(k, unique[k]) for k in order if k not in done]
         vers = versions()
@@ -250,7 +255,7 @@ def run_sweep(specs: Iterable[Mapping[str, Any]] | SweepSpec,
         rows = {r.key: r for r in store.rows(keys=order)}
     out = [rows[k] for k in order if k in rows]
     return SweepResult(rows=out, total=len(order), skipped=len(done), ran=n_ran,
-                       errors=sum(r.status == "error" for r in out),
+                       errors=sum(r.status == ERROR_STATUS for r in out),
                        wall_time=time.perf_counter() - t0, db=str(db))
 
 
