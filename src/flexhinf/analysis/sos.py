@@ -416,11 +416,12 @@ def finish_certificate(prog: SOSProgram, c: float, st: str, secs: float, *, solv
         Lv = [_solved(lam) for lam in Ls]
         chk = check_identity(ident, c, Gv, Sp, Lv)
         checks.append(chk)
-        grams.append(GramBlock(f"sigma_{ident.name}", ident.z, Gv, chk.min_eig))
+        grams.append(GramBlock(name=f"sigma_{ident.name}", basis=ident.z, gram=Gv,
+                               min_eig=chk.min_eig))
         for (name, _g0, _g1, sb), S, Sv in zip(ident.sos_terms, Ss, Sp):
             Sv0 = _solved(S)
-            grams.append(GramBlock(name, sb, Sv, float(np.linalg.eigvalsh(
-                0.5 * (Sv0 + Sv0.T)).min())))
+            grams.append(GramBlock(name=name, basis=sb, gram=Sv, min_eig=float(
+                np.linalg.eigvalsh(0.5 * (Sv0 + Sv0.T)).min())))
         for (name, _h, hb), lv in zip(ident.free_terms, Lv):
             free[name] = (hb, lv)
     ok = all(ch.verified for ch in checks)
