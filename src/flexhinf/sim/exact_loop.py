@@ -21,18 +21,21 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Literal
 
 import numpy as np
+from numpy.typing import NDArray
 from scipy.linalg import expm
 
 from ..beam import ModeSet, compute_modes
 from ..exceptions import SimulationSetupError
+from ..models.arm import ArmModel
 from ..models.exact_beam import BeamState, ExactBeam, ExactBeamResult
-from .controllers import ControllerForm, as_controller
+from ..models.modal import ModalModel
+from .closed_loop import TorqueMode
+from .controllers import ControllerForm, Measurement, as_controller
 from .polynomial import poly_eval
-from .signals import Signal, as_signal, signal_value
-from .status import SettleSpec
+from .signals import Signal, SignalLike, as_signal, signal_value
+from .status import RunStatus, SettleSpec, run_status
 
 
 @dataclass(frozen=True, eq=False)
@@ -50,20 +53,20 @@ class ExactLoopResult:
     """
 
     beam: ExactBeamResult
-    reference: np.ndarray
-    eta: np.ndarray
+    reference: NDArray[np.float64]
+    eta: NDArray[np.float64]
 
     @property
-    def t(self) -> np.ndarray:
+    def t(self) -> NDArray[np.float64]:
         """Output times."""
         return self.beam.t
 
     @property
-    def status(self) -> str:
+    def status(self) -> RunStatus:
         """A status of the closed set :data:`~flexhinf.sim.status.RUN_STATUSES`: the beam's
         own, with a run that reached the end ``settled`` when the tip error satisfies
         :class:`~flexhinf.sim.status.SettleSpec` (default tolerances) over its last window."""
-        st = self.beam.status
+        st = run_status(self.beam.status, "beam status")
         t, y, r = self.beam.t, self.beam.tip_rad, self.reference
         if st != "not_settled" or t.size < 2:
             return st
@@ -75,7 +78,7 @@ class ExactLoopResult:
         return "settled" if ok else "not_settled"
 
     @property
-    def tip_rad(self) -> np.ndarray:
+    def tip_rad(self) -> NDArray[np.float64]:
         """Tip position theta + w_tip / L0 [rad] (what y of (2.9) measures)."""
         return self.beam.tip_rad
 
@@ -111,14 +114,14 @@ class _Sampled:
         self.sv = np.empty(form.n_inputs + ne)
         self.modes = modes
 
-    def coords(self, st: BeamState) -> np.ndarray:
+    def coords(self, st: BeamState) -> NDArray[np.float64]:
         md = self.md
         x = np.concatenate([[st.theta], st.delta[:md], [st.theta_dot], st.delta_dot[:md]])
         k = self.meas.kind
         if k == "design":
-            return self.meas.design_arm.to_design(x)  # type: ignore[attr-defined]
+            return _design_arm(self.meas).to_design(x)
         if k == "modal":
-            return self.meas.modal_model.T @ x  # type: ignore[attr-defined]
+            return _modal_model(self.meas).T @ x
         return x
 
     def __call__(self, st: BeamState) -> float:
@@ -145,12 +148,28 @@ class _Sampled:
         return u
 
 
+def _design_arm(meas: Measurement) -> ArmModel:
+    arm = meas.design_arm
+    if not isinstance(arm, ArmModel):
+        raise SimulationSetupError(f"measurement: a design measurement needs its ArmModel, got "
+                                   f"{type(arm).__name__}")
+    return arm
+
+
+def _modal_model(meas: Measurement) -> ModalModel:
+    mm = meas.modal_model
+    if not isinstance(mm, ModalModel):
+        raise SimulationSetupError(f"measurement: a modal measurement needs its ModalModel, "
+                                   f"got {type(mm).__name__}")
+    return mm
+
+
 def projection_modes(beam: ExactBeam, form: ControllerForm) -> ModeSet | None:
     """Mode set the beam's deflection is projected on for this controller."""
     meas = form.measurement
     assert meas is not None
     if meas.kind == "design":
-        return meas.design_arm.modes  # type: ignore[attr-defined]
+        return _design_arm(meas).modes
     md = meas.design_modes if meas.kind == "modal" else meas.n_coords // 2 - 1
     if md < 1:
         raise SimulationSetupError(
@@ -159,10 +178,10 @@ def projection_modes(beam: ExactBeam, form: ControllerForm) -> ModeSet | None:
     return compute_modes(beam.params, int(md))
 
 
-def simulate_exact(beam: ExactBeam, controller: object, *, reference: object,
+def simulate_exact(beam: ExactBeam, controller: object, *, reference: SignalLike,
                    t_final: float, dt_out: float = 0.01, step: float = 1e-3,
                    torque_limit: float = math.inf,
-                   torque_mode: Literal["saturate", "stop"] = "saturate",
+                   torque_mode: TorqueMode = "saturate",
                    divergence_bound: float = 1e6) -> ExactLoopResult:
     """Close the loop of ``controller`` (any kind of the protocol) around the exact beam.
 

@@ -37,10 +37,10 @@ import sys
 import threading
 import time
 import traceback
-from collections.abc import Callable, Iterator, Mapping, Sequence
+from collections.abc import Callable, Iterable, Iterator, Mapping, Sized
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Literal
+from typing import Any, Final, Literal, get_args
 
 from ..exceptions import ArgumentError, ExecutorError, SweepSpecError
 from .store import RunRow, RunStore, run_key, versions
@@ -49,7 +49,12 @@ from .sweep_spec import DEFAULT_MAX_RUNS, SweepSpec, check_run_count, resolve_ta
 #: seconds between two checks of a pool worker that its parent is alive
 PARENT_POLL = 0.5
 
+#: where the runs execute (:func:`run_sweep`)
 Executor = Literal["serial", "process", "dask"]
+EXECUTORS: tuple[str, ...] = get_args(Executor)
+#: status recorded for a run whose task raised.  The other row statuses are the task's own
+#: (an open set: the built-in tasks return a :data:`~flexhinf.sim.status.RunStatus`)
+ERROR_STATUS: Final = "error"
 
 
 @dataclass(frozen=True)
@@ -85,7 +90,7 @@ def _call(func: Callable[[dict[str, Any]], Mapping[str, Any]], params: dict[str,
         metrics = dict(out.get("metrics", {}))
         msg = str(out.get("message", ""))
     except Exception as exc:  # recorded, the sweep goes on
-        status, metrics = "error", {}
+        status, metrics = ERROR_STATUS, {}
         msg = f"{type(exc).__name__}: {exc} | " + traceback.format_exc(limit=3).replace(
             "\n", " ")[-400:]
     return status, metrics, msg, t0, time.time()
@@ -102,7 +107,7 @@ def _chunks(items: list[Any], size: int) -> Iterator[list[Any]]:
         yield items[i:i + size]
 
 
-def run_sweep(specs: Sequence[Mapping[str, Any]] | SweepSpec,
+def run_sweep(specs: Iterable[Mapping[str, Any]] | SweepSpec,
               func: Callable[[dict[str, Any]], Mapping[str, Any]] | str | None = None, *,
               db: str | Path, sweep: str | None = None, task: str | None = None,
               task_version: str = "1", workers: int = 2, executor: Executor = "process",
@@ -163,14 +168,17 @@ def run_sweep(specs: Sequence[Mapping[str, Any]] | SweepSpec,
                                  or max_runs < 1):
         raise ArgumentError(f"max_runs: must be a positive integer or None (no cap), got "
                             f"{max_runs!r}")
+    source: Iterable[Mapping[str, Any]]
     if isinstance(specs, SweepSpec):
         spec = specs
         spec.check_size(max_runs)
-        specs = spec.iter_runs()
+        source = spec.iter_runs()
         func = func or spec.task
         sweep = sweep or spec.name
         task = task or spec.task
         task_version = spec.task_version
+    else:
+        source = specs
     if func is None:
         raise ArgumentError("func: a task function (or task name) is required")
     fn = resolve_task(func, allow_code=allow_code)
@@ -181,15 +189,15 @@ def run_sweep(specs: Sequence[Mapping[str, Any]] | SweepSpec,
         raise ArgumentError(f"workers: must be a positive integer, got {workers!r}")
     if scheduler:
         executor = "dask"
-    if executor not in ("serial", "process", "dask"):
+    if executor not in EXECUTORS:
         raise ArgumentError(f"executor: must be 'serial', 'process' or 'dask', got "
                             f"{executor!r}")
     if not isinstance(connect_timeout, int | float) or not connect_timeout > 0:
         raise ArgumentError(f"connect_timeout: must be a positive number of seconds, got "
                             f"{connect_timeout!r}")
-    if hasattr(specs, "__len__"):
-        check_run_count(len(specs), max_runs)  # type: ignore[arg-type]
-    it = iter(specs)
+    if isinstance(source, Sized):
+        check_run_count(len(source), max_runs)
+    it = iter(source)
     runs = [dict(p) for p in (it if max_runs is None else itertools.islice(it, max_runs))]
     if max_runs is not None and len(runs) == max_runs and next(it, None) is not None:
         check_run_count(max_runs + 1, max_runs)
@@ -213,7 +221,7 @@ def run_sweep(specs: Sequence[Mapping[str, Any]] | SweepSpec,
         raise
     with store:
         if retry_errors:
-            store.delete(r.key for r in store.rows(keys=order) if r.status == "error")
+            store.delete(r.key for r in store.rows(keys=order) if r.status == ERROR_STATUS)
         done = store.done_keys(order)
         pending = [(k, unique[k]) for k in order if k not in done]
         vers = versions()
@@ -247,7 +255,7 @@ def run_sweep(specs: Sequence[Mapping[str, Any]] | SweepSpec,
         rows = {r.key: r for r in store.rows(keys=order)}
     out = [rows[k] for k in order if k in rows]
     return SweepResult(rows=out, total=len(order), skipped=len(done), ran=n_ran,
-                       errors=sum(r.status == "error" for r in out),
+                       errors=sum(r.status == ERROR_STATUS for r in out),
                        wall_time=time.perf_counter() - t0, db=str(db))
 
 
