@@ -30,7 +30,7 @@ from pathlib import Path
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from flexhinf.analysis.sweep_tasks import arm_step
+from flexhinf.experiments.sweep_tasks import arm_step
 from flexhinf.models import default_arm
 from flexhinf.sim import signals as S
 from flexhinf.sim import standins as SI

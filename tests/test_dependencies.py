@@ -98,7 +98,7 @@ def test_scheduler_without_the_extra_names_it(no_dask):
 
 
 def test_dask_executor_without_the_extra_names_it(no_dask, tmp_path):
-    from flexhinf.analysis.sweep_tasks import sleep_task
+    from flexhinf.experiments.sweep_tasks import sleep_task
     from flexhinf.sim.sweep import run_sweep
 
     with pytest.raises(ExecutorError, match=r"extra 'cluster'"):

@@ -1,5 +1,8 @@
-"""Import rules of DESIGN.md: no package imports another package's private names, and the
-packages of ``flexhinf`` form no import cycle.
+"""Import rules of DESIGN.md: no package imports another package's private names, the
+packages of ``flexhinf`` form no import cycle, and no lower layer references a higher one
+(data flows params -> models -> (linear | series -> hji) -> sim -> analysis -> experiments
+-> report/cli; export beside sim), by an import or by a ``"flexhinf.pkg.module:function"``
+string that is imported later (a task registry, a plugin table).
 
 Both are checked on the source text (AST), so lazy imports inside functions count too: a
 lazy import hides a cycle from the interpreter, not from the design.
@@ -17,6 +20,7 @@ Packages: the first-level subpackages (``flexhinf.linear``, ...) and the top-lev
 from __future__ import annotations
 
 import ast
+import re
 from pathlib import Path
 
 import pytest
@@ -37,6 +41,24 @@ ALLOWED_PRIVATE: dict[tuple[str, str], str] = {
 }
 # package-level cycles allowed (frozenset of packages) -> why.  Empty: none is.
 ALLOWED_CYCLES: dict[frozenset[str], str] = {}
+
+#: layer of each first-level package (DESIGN.md "Data flows one way"); a package may use
+#: its own and lower layers only.  Top-level modules (params, beam, validation, exceptions,
+#: atomic, examples, ...) are layer 0.
+LAYERS: dict[str, int] = {
+    "flexhinf.models": 1, "flexhinf.linear": 2, "flexhinf.series": 2, "flexhinf.hji": 3,
+    "flexhinf.sim": 4, "flexhinf.export": 4, "flexhinf.analysis": 5,
+    "flexhinf.experiments": 6, "flexhinf.report": 7, "flexhinf.cli": 7,
+}
+# (importing module, higher package) -> why it is allowed for now.  Each entry must still
+# occur.
+ALLOWED_UPWARD: dict[tuple[str, str], str] = {
+    ("flexhinf.export.run", "flexhinf.analysis"):
+        "running an exported controller reports analysis.metrics.step_metrics; export/* is "
+        "being edited (branch ofdesign), so where export.run belongs waits for that merge",
+}
+#: a string naming a module's function, imported later by whoever reads it
+_REF = re.compile(r"^(flexhinf(?:\.\w+)+):\w+$")
 
 
 def _modules() -> dict[str, Path]:
@@ -93,6 +115,18 @@ def _imports(mod: str) -> list[tuple[str, int]]:
     return out
 
 
+def _string_refs(mod: str) -> list[tuple[str, int]]:
+    """``"flexhinf.a.b:function"`` string constants of ``mod``, as ``flexhinf.a.b.function``."""
+    tree = ast.parse(MODULES[mod].read_text(encoding="utf-8"))
+    out = []
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Constant) and isinstance(node.value, str):
+            m = _REF.match(node.value.strip())
+            if m:
+                out.append((node.value.strip().replace(":", "."), node.lineno))
+    return out
+
+
 def _private_violation(importer: str, path: str) -> str | None:
     """The private prefix of ``path`` that ``importer`` may not use, or None."""
     parts = path.split(".")
@@ -128,6 +162,39 @@ def test_no_private_name_is_imported_across_packages():
                                               for (m, p), ln in sorted(unexpected.items()))
     stale = sorted(set(ALLOWED_PRIVATE) - set(found))
     assert not stale, f"ALLOWED_PRIVATE entries no longer needed (remove them): {stale}"
+
+
+def _target_package(path: str) -> str | None:
+    """The package of the longest prefix of ``path`` that is a module of flexhinf."""
+    parts = path.split(".")
+    while parts and ".".join(parts) not in MODULES:
+        parts.pop()
+    return _package(".".join(parts)) if parts else None
+
+
+def _layer(pkg: str) -> int:
+    return LAYERS.get(pkg, 0)
+
+
+def _upward(importer: str, target: str | None) -> bool:
+    src = _package(importer)
+    return (src is not None and target is not None and target != src
+            and _layer(target) > _layer(src))
+
+
+def test_no_lower_layer_references_a_higher_one():
+    found: dict[tuple[str, str], tuple[int, str]] = {}
+    for mod in MODULES:
+        for path, line in _imports(mod) + _string_refs(mod):
+            dst = _target_package(path)
+            if _upward(mod, dst):
+                found.setdefault((mod, str(dst)), (line, path))
+    unexpected = {k: v for k, v in found.items() if k not in ALLOWED_UPWARD}
+    assert not unexpected, "a lower layer references a higher one (move the code up, or " \
+        "the shared part down): " + "; ".join(f"{m} line {ln} uses {p}"
+                                             for (m, _), (ln, p) in sorted(unexpected.items()))
+    stale = sorted(set(ALLOWED_UPWARD) - set(found))
+    assert not stale, f"ALLOWED_UPWARD entries no longer needed (remove them): {stale}"
 
 
 def _package_graph() -> dict[str, set[str]]:
@@ -197,14 +264,33 @@ def test_packages_form_no_import_cycle():
     ("flexhinf.sim._loop", "flexhinf.models._kernels", "flexhinf.models._kernels"),
     ("flexhinf.models.arm", "flexhinf.models._kernels", None),       # own package
     ("flexhinf.hji.regulators", "flexhinf.hji._riccati.solve", None),  # own package
-    ("flexhinf.analysis.validity", "flexhinf.analysis.scalar_hji._X", None),  # own package
-    ("flexhinf.sim.sweep", "flexhinf.analysis.scalar_hji._X", "flexhinf.analysis.scalar_hji._X"),
+    ("flexhinf.analysis.validity", "flexhinf.analysis.domains._X", None),  # own package
+    ("flexhinf.sim.sweep", "flexhinf.analysis.domains._X", "flexhinf.analysis.domains._X"),
     ("flexhinf.cli.reproduce", "flexhinf._version.__version__", None),  # root's module
     ("flexhinf.linear.riccati", "flexhinf.linear.checks.square", None),  # public
     ("flexhinf.hji.solver", "flexhinf.linear.riccati.__all__", None),   # dunder
 ])
 def test_private_rule(importer, path, bad):
     assert _private_violation(importer, path) == bad
+
+
+@pytest.mark.parametrize(("importer", "path", "up"), [
+    # the task registry that sim/sweep_spec.py held before it moved to experiments/
+    ("flexhinf.sim.sweep_spec", "flexhinf.analysis.sweep_tasks.arm_step", True),
+    ("flexhinf.sim.sweep_spec", "flexhinf.experiments.steps.max_step_task", True),
+    ("flexhinf.experiments.sweep_tasks", "flexhinf.sim.sweep_spec.register_tasks", False),
+    ("flexhinf.hji.regulators", "flexhinf.linear.riccati", False),
+    ("flexhinf.linear.riccati", "flexhinf.series.poly", False),    # same layer
+    ("flexhinf.analysis.validity", "flexhinf.examples.scalar.X", False),  # layer 0
+    ("flexhinf.models.arm", "flexhinf.cli.main", True),
+])
+def test_layer_rule(importer, path, up):
+    assert _upward(importer, _package(".".join(path.split(".")[:2]))) is up
+
+
+def test_string_references_are_found():
+    refs = {p for m in MODULES for p, _ in _string_refs(m)}
+    assert "flexhinf.experiments.sweep_tasks.arm_step" in refs  # experiments.sweep_tasks.TASKS
 
 
 def test_cycle_finder_finds_a_two_package_cycle_and_ignores_a_chain():

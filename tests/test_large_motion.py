@@ -7,7 +7,7 @@ import math
 import pytest
 
 from flexhinf.experiments import steps
-from flexhinf.experiments.large_motion import Bound, at_least, below, close, less, ratio_in
+from flexhinf.experiments.maxstep import Bound, at_least, below, close, less, ratio_in
 
 
 def B(v: float, lim: str, failure: str = "") -> Bound:

@@ -192,7 +192,8 @@ _NONNEG = ("cross_section_area", "hub_inertia", "link_inertia", "payload_mass",
            "payload_inertia", "hub_viscous_friction", "coulomb_amplitude", "coulomb_slope")
 
 
-def _is_real(v: object) -> bool:
+def is_real(v: object) -> bool:
+    """A real number (int or float), not a bool (shared by every parameter check)."""
     return isinstance(v, int | float) and not isinstance(v, bool)
 
 
@@ -200,7 +201,7 @@ def _scalar_problems(p: ArmParameters) -> list[tuple[str, object, str]]:
     probs: list[tuple[str, object, str]] = []
     for name in _POSITIVE + _NONNEG:
         v = getattr(p, name)
-        if not _is_real(v):
+        if not is_real(v):
             probs.append((name, v, f"must be a real number, got {type(v).__name__}"))
         elif not math.isfinite(v):
             probs.append((name, v, "must be finite"))
@@ -224,7 +225,7 @@ def _scalar_problems(p: ArmParameters) -> list[tuple[str, object, str]]:
         probs.append(("damping.model", d.model, "must be 'sqrt_stiffness' or 'ratios'"))
     elif d.model == "sqrt_stiffness":
         c = d.coefficient
-        if not _is_real(c) or not math.isfinite(c) or c < 0:
+        if not is_real(c) or not math.isfinite(c) or c < 0:
             probs.append(("damping.coefficient", c, "must be a finite number >= 0"))
     else:
         r = d.ratios
@@ -232,7 +233,7 @@ def _scalar_problems(p: ArmParameters) -> list[tuple[str, object, str]]:
             probs.append(("damping.ratios", r, "must be a non-empty list of numbers in [0, 1)"))
         else:
             for i, z in enumerate(r):
-                if not _is_real(z) or not math.isfinite(z) or not 0 <= z < 1:
+                if not is_real(z) or not math.isfinite(z) or not 0 <= z < 1:
                     probs.append((f"damping.ratios[{i}]", z, "must be a number in [0, 1)"))
     return probs
 
@@ -304,7 +305,7 @@ def preset(name: str) -> ArmParameters:
         return ArmParameters(payload_mass=0.0, payload_inertia=0.0)
     raise ConfigError(
         f"unknown preset {name!r}; available: {', '.join(sorted(PRESETS))}"
-        + _did_you_mean(name, PRESETS)
+        + did_you_mean(name, PRESETS)
     )
 
 
@@ -323,11 +324,12 @@ SENSOR_SECTION = "sensor"
 
 def kind_allowed(kind: object) -> str:
     """What a model ``kind`` may be, with a did-you-mean hint for ``kind``."""
-    hint = _did_you_mean(kind, MODEL_KINDS) if isinstance(kind, str) else ""
+    hint = did_you_mean(kind, MODEL_KINDS) if isinstance(kind, str) else ""
     return "must be one of " + ", ".join(repr(k) for k in MODEL_KINDS) + hint
 
 
-def _did_you_mean(key: str, options: object) -> str:
+def did_you_mean(key: str, options: object) -> str:
+    """`` (did you mean 'x'?)`` for the closest of ``options`` to a mistyped key, or ""."""
     m = difflib.get_close_matches(key, list(options), n=1, cutoff=0.6)  # type: ignore[arg-type]
     return f" (did you mean {m[0]!r}?)" if m else ""
 
@@ -352,7 +354,7 @@ def from_mapping(data: Mapping[str, Any], *, base: ArmParameters | None = None) 
         if sec not in _SECTIONS:
             probs.append((sec, "<section>", "unknown section; allowed: "
                           + ", ".join((*_SECTIONS, SENSOR_SECTION))
-                          + _did_you_mean(sec, (*_SECTIONS, SENSOR_SECTION))))
+                          + did_you_mean(sec, (*_SECTIONS, SENSOR_SECTION))))
             continue
         if not isinstance(val, Mapping):
             probs.append((sec, val, "must be a table"))
@@ -360,7 +362,7 @@ def from_mapping(data: Mapping[str, Any], *, base: ArmParameters | None = None) 
         for key in val:
             if key not in _SECTIONS[sec]:
                 probs.append((f"{sec}.{key}", val[key], "unknown key"
-                              + _did_you_mean(key, _SECTIONS[sec])))
+                              + did_you_mean(key, _SECTIONS[sec])))
     arm = dict(data.get("arm", {})) if isinstance(data.get("arm", {}), Mapping) else {}
     damp = dict(data.get("damping", {})) if isinstance(data.get("damping", {}), Mapping) else {}
     model = dict(data.get("model", {})) if isinstance(data.get("model", {}), Mapping) else {}
@@ -369,7 +371,7 @@ def from_mapping(data: Mapping[str, Any], *, base: ArmParameters | None = None) 
     for key in _ARM_KEYS:
         if key in arm:
             v = arm[key]
-            if not _is_real(v):
+            if not is_real(v):
                 probs.append((f"arm.{key}", v, f"must be a real number, got {type(v).__name__}"))
             else:
                 values[key] = float(v)
@@ -409,15 +411,15 @@ def from_mapping(data: Mapping[str, Any], *, base: ArmParameters | None = None) 
         dm = damp.get("model", "ratios" if "ratios" in damp else damping.model)
         if dm not in ("sqrt_stiffness", "ratios"):
             probs.append(("damping.model", dm, "must be 'sqrt_stiffness' or 'ratios'"
-                          + (_did_you_mean(dm, ("sqrt_stiffness", "ratios"))
+                          + (did_you_mean(dm, ("sqrt_stiffness", "ratios"))
                              if isinstance(dm, str) else "")))
         else:
             coef = damp.get("coefficient", damping.coefficient)
             ratios = damp.get("ratios", damping.ratios)
-            if not _is_real(coef):
+            if not is_real(coef):
                 probs.append(("damping.coefficient", coef, "must be a real number"))
                 coef = damping.coefficient
-            if not isinstance(ratios, list | tuple) or not all(_is_real(r) for r in ratios):
+            if not isinstance(ratios, list | tuple) or not all(is_real(r) for r in ratios):
                 probs.append(("damping.ratios", ratios, "must be a list of numbers"))
                 ratios = damping.ratios
             damping = DampingSpec(model=dm, coefficient=float(coef),
@@ -508,23 +510,24 @@ def to_toml(params: ArmParameters) -> str:
     lines = ["# flexhinf arm configuration (SI units). Thesis Table A.1/A.2, consistent reading:",
              "# see docs/parameters.md.", "", "[arm]"]
     for k, v in d["arm"].items():
-        lines.append(f"{k} = {_fmt(v)}  # {units[k]}")
+        lines.append(f"{k} = {toml_value(v)}  # {units[k]}")
     lines += ["", "[damping]",
               "# model = \"sqrt_stiffness\" (f_si = coefficient * sqrt(k_i), Ch. 2) or",
               "# model = \"ratios\" (clamped-mode damping ratios, e.g. Table A.2)"]
     for k, v in d["damping"].items():
-        lines.append(f"{k} = {_fmt(v)}")
+        lines.append(f"{k} = {toml_value(v)}")
     lines += ["", "[model]", f"modes = {d['model']['modes']}  # number of deflection modes (1..40)",
-              f"kind = {_fmt(d['model']['kind'])}  # \"thesis\" (2.2) or \"stiffened\" "
+              f"kind = {toml_value(d['model']['kind'])}  # \"thesis\" (2.2) or \"stiffened\" "
               "(centrifugal stiffening, docs/models.md)", ""]
     return "\n".join(lines)
 
 
-def _fmt(v: Any) -> str:
+def toml_value(v: Any) -> str:
+    """A value as TOML text (floats keep a decimal point; strings quoted; lists)."""
     if isinstance(v, str):
         return f'"{v}"'
     if isinstance(v, list | tuple):
-        return "[" + ", ".join(_fmt(x) for x in v) + "]"
+        return "[" + ", ".join(toml_value(x) for x in v) + "]"
     if isinstance(v, float):
         t = f"{v:.15g}"
         return t if any(c in t for c in ".eEn") else t + ".0"

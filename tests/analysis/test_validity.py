@@ -10,7 +10,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from flexhinf.analysis import validity as V
-from flexhinf.analysis.scalar_hji import ScalarExample
+from flexhinf.examples.scalar import ScalarExample
 from flexhinf.exceptions import ArgumentError
 
 
@@ -137,7 +137,7 @@ def test_lyapunov_estimate_common_constant_monotone():
 # ------------------------------------------------ Lemma 4.2, A = theta I on the whole z
 @pytest.mark.parametrize("scale", [0.8, 1.25, 2.0])
 def test_output_scale_solution_and_domains(scale):
-    # closed form (scalar_hji docstring): V_x = 2 A^2 x / sqrt(1 - A^2 atan^2/gamma^2) solves
+    # closed form (examples.scalar docstring): V_x = 2 A^2 x / sqrt(1 - A^2 atan^2/gamma^2) solves
     # H = p u + A^2 (x^2 + u^2) + p^2 atan^2/4 = 0 with u* = -p/(2 A^2); exact domain
     # tan(1/A) and linear domain tan(1/(A sqrt 2)) (the gamma = 1 results at gamma / A)
     ex = ScalarExample(output_scale=scale)

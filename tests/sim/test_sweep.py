@@ -82,7 +82,7 @@ def test_sigkill_then_resume_keeps_every_run_exactly_once(tmp_path):
 
 
 def test_rerun_skips_done_runs_and_errors_are_recorded(tmp_path):
-    from flexhinf.analysis.sweep_tasks import sleep_task
+    from flexhinf.experiments.sweep_tasks import sleep_task
 
     db = tmp_path / "a.sqlite"
     specs = [{"i": i, "sleep": 0.0, "fail": i == 2} for i in range(5)]
@@ -99,7 +99,7 @@ def test_rerun_skips_done_runs_and_errors_are_recorded(tmp_path):
 
 
 def test_process_pool_and_dask_give_the_same_rows(tmp_path):
-    from flexhinf.analysis.sweep_tasks import sleep_task
+    from flexhinf.experiments.sweep_tasks import sleep_task
 
     specs = [{"i": i} for i in range(6)]
     a = run_sweep(specs, sleep_task, db=tmp_path / "p.sqlite", workers=2, progress=False)

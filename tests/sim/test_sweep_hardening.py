@@ -68,7 +68,7 @@ def test_code_reference_is_refused_and_creates_nothing(tmp_path, capsys):
 
 
 def test_allow_code_admits_a_module_function_reference(tmp_path):
-    ref = "flexhinf.analysis.sweep_tasks:sleep_task"
+    ref = "flexhinf.experiments.sweep_tasks:sleep_task"
     spec = parse_spec({"sweep": {"task": ref}, "grid": {"i": [1, 2]}}, allow_code=True)
     res = run_sweep(spec, db=tmp_path / "a.sqlite", executor="serial", progress=False,
                     allow_code=True)
@@ -81,9 +81,9 @@ def test_entry_point_tasks_are_registered(tmp_path, monkeypatch):
     (dist / "METADATA").write_text("Metadata-Version: 2.1\nName: flexhinf-demo-tasks\n"
                                    "Version: 0.1\n")
     (dist / "entry_points.txt").write_text(
-        f"[{ENTRY_POINT_GROUP}]\ndemo_sleep = flexhinf.analysis.sweep_tasks:sleep_task\n")
+        f"[{ENTRY_POINT_GROUP}]\ndemo_sleep = flexhinf.experiments.sweep_tasks:sleep_task\n")
     monkeypatch.syspath_prepend(str(tmp_path))
-    assert registered_tasks()["demo_sleep"] == "flexhinf.analysis.sweep_tasks:sleep_task"
+    assert registered_tasks()["demo_sleep"] == "flexhinf.experiments.sweep_tasks:sleep_task"
     spec = parse_spec({"sweep": {"task": "demo_sleep"}, "grid": {"i": [3]}})  # no flag
     assert spec.runs()[0]["i"] == 3
 
@@ -268,7 +268,7 @@ def test_run_cap_cli_flag_and_generators(tmp_path, capsys):
     assert "force=True" not in err and not db.exists()
     assert main(["sweep", str(spec), "--db", str(db), "--max-runs", "6", "--executor",
                  "serial", "--no-progress"]) == 0
-    from flexhinf.analysis.sweep_tasks import sleep_task
+    from flexhinf.experiments.sweep_tasks import sleep_task
     endless = ({"i": i} for i in itertools.count())  # never materialised
     with pytest.raises(SweepSpecError, match="more than the cap of 10"):
         run_sweep(endless, sleep_task, db=tmp_path / "e.sqlite", max_runs=10,
@@ -536,3 +536,25 @@ def test_db_names_with_uri_characters(tmp_path, capsys):
     assert "odd: 1 (converged: 1)" in capsys.readouterr().out
     assert sorted(p.name for p in tmp_path.iterdir() if p.suffix == ".sqlite") == \
         ["odd?name#1.sqlite"]
+
+
+# --- the task registry lives with the tasks (experiments/sweep_tasks.py, issue 14 item 3) ---
+
+def test_builtin_tasks_are_registered_by_the_layer_that_owns_them():
+    from flexhinf.experiments.sweep_tasks import TASKS
+
+    reg = registered_tasks()
+    for name, ref in TASKS.items():
+        assert reg[name] == ref
+    assert set(TASKS) == {"arm_step", "sleep", "max_step"}
+
+
+@pytest.mark.parametrize(("tasks", "match"), [
+    ({"x": "no_colon"}, "module:function"),
+    ({"sleep": "other.module:sleep_task"}, "already registered"),
+])
+def test_register_tasks_rejects_bad_entries(tasks, match):
+    from flexhinf.sim.sweep_spec import register_tasks
+
+    with pytest.raises(SweepSpecError, match=match):
+        register_tasks(tasks)

@@ -31,14 +31,15 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 import mpmath
 import numpy as np
 import sympy as sp
 
+from ..examples.scalar import ScalarExample, X, exact_rational, polyval_asc, series_exact
 from ..exceptions import ArgumentError
 from ..validation import check_scalar
-from .scalar_hji import _X, ScalarExample, _exact, polyval_asc, series_exact
 
 
 @dataclass(frozen=True)
@@ -90,12 +91,12 @@ def _check_order(order: int) -> int:
 
 
 def _hji_truncated_expr(ex: ScalarExample, order: int) -> sp.Expr:
-    # with the whole-output weight A, H = A^2 H_unweighted(gamma / A) (scalar_hji docstring)
+    # with the whole-output weight A, H = A^2 H_unweighted(gamma / A) (examples.scalar docstring)
     p_exact, _ = series_exact(float(ex.effective_gamma), float(ex.weight), order)
-    q = sp.expand(p_exact / _X)
-    g, th = _exact(ex.effective_gamma), _exact(ex.weight)
+    q = sp.expand(p_exact / X)
+    g, th = exact_rational(ex.effective_gamma), exact_rational(ex.weight)
     # H / x^2 with p = x q(x), u = -p/2:  theta^2 - q^2 (1 - atan^2/gamma^2) / 4
-    return th**2 - q**2 * (1 - sp.atan(_X) ** 2 / g**2) / 4
+    return th**2 - q**2 * (1 - sp.atan(X) ** 2 / g**2) / 4
 
 
 def domain_truncated_storage(ex: ScalarExample, order: int, *, x_max: float = 3.0,
@@ -103,8 +104,8 @@ def domain_truncated_storage(ex: ScalarExample, order: int, *, x_max: float = 3.
     """(a): where H(x, V_x,k, u_k) <= 0 with the order-k truncations of V_x and u*."""
     k = _check_order(order)
     expr = _hji_truncated_expr(ex, k)
-    lead = sp.series(expr, _X, 0, k + 4).removeO()
-    lead_terms = sp.Poly(sp.expand(lead), _X).terms() if lead != 0 else []
+    lead = sp.series(expr, X, 0, k + 4).removeO()
+    lead_terms = sp.Poly(sp.expand(lead), X).terms() if lead != 0 else []
     lead_terms = sorted(lead_terms, key=lambda t: t[0][0])
     lead_c = next((float(c) for (_, c) in lead_terms if c != 0), 0.0)
     if lead_c > 0:
@@ -112,7 +113,7 @@ def domain_truncated_storage(ex: ScalarExample, order: int, *, x_max: float = 3.
                             note=f"H/x^2 = {lead_c:+.4g} x^{lead_terms[0][0][0]} + ... > 0 "
                                  "next to 0: the first neglected Taylor term has the wrong "
                                  "sign, so the inequality fails arbitrarily close to 0")
-    f = sp.lambdify(_X, expr, modules="mpmath")
+    f = sp.lambdify(X, expr, modules="mpmath")
     mpmath.mp.dps = 60
 
     def valid(x: float) -> bool:
@@ -179,29 +180,29 @@ def _mp_coeffs(expr: sp.Expr, n: int) -> list:
     """Ascending mpmath coefficients (exact rationals, current precision) of a polynomial."""
     out = [mpmath.mpf(0)] * (n + 1)
     if expr != 0:
-        for (k,), c in sp.Poly(expr, _X).terms():
+        for (k,), c in sp.Poly(expr, X).terms():
             c = sp.Rational(c)
             out[k] = mpmath.mpf(int(c.p)) / int(c.q)
     return out
 
 
-def perturbation_ratio(ex: ScalarExample, s: int) -> Callable[[object], object]:
+def perturbation_ratio(ex: ScalarExample, s: int) -> Callable[[Any], Any]:
     r"""x -> |V_x g2(x)| (1 - x) / x^s for 0 < x < 1, evaluated in mpmath (the caller sets
     the precision; see :func:`perturbation_constant`).
 
     g2 (4.21) = -(u* - u_{s-1}) - atan(x) (w* - w_{s-1}) with the exact u*, w*, V_x of
-    :mod:`flexhinf.analysis.scalar_hji` and their Taylor truncations of degree s - 1 (exact
+    :mod:`flexhinf.examples.scalar` and their Taylor truncations of degree s - 1 (exact
     rational coefficients from SymPy).  The difference u* - u_{s-1} is O(x^(s+1)): in double
     precision it is cancellation noise for small x, which is why this works in mpmath.
     """
     ss = int(check_scalar("s", s, integer=True, low=2))
-    # series of the equivalent unweighted problem at gamma / A (scalar_hji docstring):
+    # series of the equivalent unweighted problem at gamma / A (examples.scalar docstring):
     # V_x = A^2 q, u* = -q/2, w* = atan(x) q / (2 (gamma/A)^2)
     p_ser, w_ser = series_exact(float(ex.effective_gamma), float(ex.weight), ss - 1)
     pc = _mp_coeffs(p_ser, ss - 1)
     wc = _mp_coeffs(w_ser, ss - 1)
-    g, th = _exact(ex.effective_gamma), _exact(ex.weight)
-    a_q = sp.Rational(_exact(ex.output_scale))
+    g, th = exact_rational(ex.effective_gamma), exact_rational(ex.weight)
+    a_q = sp.Rational(exact_rational(ex.output_scale))
     g_q, th_q = sp.Rational(g), sp.Rational(th)
 
     def ratio(x: object) -> object:

@@ -13,6 +13,7 @@ import time
 from pathlib import Path
 
 from .._version import __version__
+from ..provenance import versions
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -51,23 +52,6 @@ def _git_commit() -> str | None:
         return head + ("-dirty" if st.returncode == 0 and st.stdout.strip() else "")
     except (OSError, subprocess.SubprocessError):
         return None
-
-
-#: numeric dependencies whose versions every report records
-NUMERIC_PACKAGES = ("numpy", "scipy", "sympy", "control", "numba", "cvxpy", "matplotlib",
-                    "dask", "slycot", "clarabel")
-
-
-def _versions() -> dict[str, str]:
-    from importlib import metadata
-
-    out = {"python": platform.python_version()}
-    for name in NUMERIC_PACKAGES:
-        try:
-            out[name] = metadata.version(name)
-        except metadata.PackageNotFoundError:
-            out[name] = "not installed"
-    return out
 
 
 def _numba_cache_empty() -> bool:
@@ -251,7 +235,7 @@ def run(args: argparse.Namespace) -> int:
         "chapter_runs": runs, "machine": {"platform": platform.platform(),
                                                     "processor": platform.machine(),
                                                     "cpus": os.cpu_count()},
-        "versions": _versions(), "duration_s": round(time.perf_counter() - t0, 2),
+        "versions": versions(), "duration_s": round(time.perf_counter() - t0, 2),
     }
     summary = write_outputs(results, out, meta, pngs)
     print(f"\nflexhinf reproduce ({mode}, {meta['duration_s']:.0f} s)")

@@ -75,6 +75,7 @@ def run(args: argparse.Namespace) -> int:
             n = store.export_csv(args.csv, sweep=args.sweep)
             print(f"wrote {n} run(s) to {args.csv}")
             return 0
+    from ..experiments import sweep_tasks  # noqa: F401  (registers the built-in tasks)
     from ..sim.sweep import run_sweep
     from ..sim.sweep_spec import load_spec
 

@@ -10,15 +10,14 @@ from __future__ import annotations
 import functools
 import hashlib
 import json
-import os
 import sys
-import tempfile
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Literal
 
 from .._version import __version__
+from ..atomic import write_atomic
 
 Mode = Literal["fast", "default", "full"]
 
@@ -173,15 +172,5 @@ class RunContext:
         path.parent.mkdir(parents=True, exist_ok=True)
         entry = {"key": key, "code": code, "version": __version__,
                  "sha256": value_checksum(value), "value": value}
-        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.stem}.", suffix=".tmp")
-        try:
-            with os.fdopen(fd, "w") as fh:
-                json.dump(entry, fh, default=float)
-            os.replace(tmp, path)
-        except BaseException:
-            try:
-                os.unlink(tmp)
-            except OSError:
-                pass
-            raise
+        write_atomic(path, json.dumps(entry, default=float))
         return value

@@ -28,9 +28,9 @@ import sympy as sp
 
 from ..analysis.certified import certified_sublevel
 from ..analysis.rates import certified_rate, measured_rate
-from ..analysis.scalar_hji import ScalarExample
 from ..analysis.sos import largest_level
 from ..analysis.zubov import PolynomialLoop, polynomial_loop, zubov_estimate, zubov_series
+from ..examples.scalar import ScalarExample
 from ..hji.solver import compose_dynamics
 from ..series import PolyMap
 from . import steps

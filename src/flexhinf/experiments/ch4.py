@@ -7,7 +7,7 @@ import math
 import numpy as np
 
 from ..analysis import validity as V
-from ..analysis.scalar_hji import ScalarExample
+from ..examples.scalar import ScalarExample
 from .base import ChapterResult, Claim, FigureOut, RunContext
 
 ORDERS = (1, 3, 5, 7, 9)

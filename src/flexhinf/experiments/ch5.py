@@ -7,11 +7,12 @@ from typing import Any
 
 import numpy as np
 
+from . import maxstep as MS
 from . import steps
 from .base import ChapterResult, Claim, FigureOut, RunContext
 from .plotting import longest, mark_lower_bounds, reference_band, status_of
 
-TWO_PI = 2 * math.pi
+TWO_PI = MS.TWO_PI
 _resp = steps.response
 _f = steps.fmt_step
 ORDERS = (1, 2, 3, 5)
@@ -211,68 +212,64 @@ def _reading_claims(out: ChapterResult, cfgs: dict[str, dict[str, Any]],
     p, rs = READINGS[reading]
     amax, res_rad = srch.cap, srch.resolution
     ms, how = srch.value, srch.how
+
+    def step(key: str) -> MS.Capped:
+        return MS.Capped(ms(key), amax)
+
     rtxt = (f"; {reading} disturbance reading" + (" (primary)" if not rs else " (variant)"))
     for lim, suffix, lim_txt in (("", "", "no torque limit"),
                                  (".lim", ".limited", f"{steps.REALISTIC_TORQUE:g} N m limit")):
-        lin = ms(p + "o1" + lim)
-        out.claims.append(Claim(
-            id="ch5.max_step.linear" + suffix + rs,
-            thesis="Sec. 5.6.1 / Fig. 5.6: the linear H-infinity controller becomes unstable "
-                   "beyond a 3.6 rad step", measured=lin, unit="rad",
-            holds=None if math.isnan(lin) else abs(lin - 3.6) <= 0.1 * 3.6,
-            how=how(p + "o1" + lim, f"{lim_txt}{rtxt}; holds if the largest stable step is "
-                    f"within 10 % of 3.6 rad (a value >= {amax:.3g} means no instability found "
-                    f"up to the scan limit)"), figure=None if rs else "fig5_maxstep"))
+        lin = step(p + "o1" + lim)
+        fig = None if rs else "fig5_maxstep"
+        out.claims.append(MS.step_claim(
+            "ch5.max_step.linear" + suffix + rs,
+            "Sec. 5.6.1 / Fig. 5.6: the linear H-infinity controller becomes unstable "
+            "beyond a 3.6 rad step", lin, lin.near(3.6, 0.1),
+            how(p + "o1" + lim, f"{lim_txt}{rtxt}; holds if the largest stable step is "
+                f"within 10 % of 3.6 rad (a value >= {amax:.3g} means no instability found "
+                f"up to the scan limit)"), figure=fig))
         for k in (2, 3, 5):
             key = p + f"o{k}" + lim
             if k == 5 and key not in cfgs:
                 continue  # the variant skips order 5 (budget); the primary reading has it
-            v = ms(key) if key in cfgs else lin
+            v = step(key) if key in cfgs else lin
             if k == 3:
                 th = ("Sec. 5.6.1 / Fig. 5.6: the third-order controller performs a 2 pi rad "
                       "maneuver in a stable manner")
-                hold = None if math.isnan(v) else v >= TWO_PI
+                hold = v.at_least(TWO_PI)
                 crit = "holds if the largest stable step is >= 2 pi"
             elif k == 2:
                 th = ("Sec. 5.6.1: the second-order controller does not improve considerably "
                       "on the linear one")
                 c1 = cfgs[p + "o1" + lim]
-                same, extra, diff = steps.same_law(steps.regulator({**c1, "order": 2}),
-                                                   steps.regulator(c1))
-                if same:
-                    hold = True
-                    crit = (f"FACT (by construction, not a simulated verdict): the design "
-                            f"vector field is odd, so the degree-2 coefficients of u* vanish "
-                            f"(max |c| of degree 2 / max |c| = {extra:.1e}, linear terms "
-                            f"equal to {diff:.1e}): the order-2 law IS the linear law; the "
-                            f"simulated values (linear {_f(lin)} rad) agree"
+                law = steps.same_law(steps.regulator({**c1, "order": 2}), steps.regulator(c1))
+                hold = MS.order2_holds(v, lin, law, res=res_rad)
+                if law[0]:
+                    crit = (MS.odd_law_text(law[1], law[2])
+                            + f"; the simulated values (linear {_f(lin.value)} rad) agree"
                             + ("" if key in cfgs else "; measured = the linear law's value"))
                 else:
-                    hold = steps.close_to(v, lin, amax, rel=0.1, res=res_rad)
                     crit = ("holds if within 10 % of the linear controller's largest stable "
-                            f"step (the order-2 law differs from the linear one: {extra:.2e})")
+                            "step " + MS.law_differs_text(law[1]))
             else:
-                v3 = ms(p + "o3" + lim)
                 th = ("Sec. 5.6.1: the fourth- and fifth-order controllers perform identically "
                       "to the third-order one")
-                hold = steps.close_to(v, v3, amax, rel=0.1, res=res_rad)
+                hold = v.close(step(p + "o3" + lim), rel=0.1, res=res_rad)
                 crit = "holds if within 10 % of the third-order controller's largest stable step"
             hkey = key if key in cfgs else p + "o1" + lim
-            out.claims.append(Claim(id=f"ch5.max_step.order{k}" + suffix + rs, thesis=th,
-                                    measured=v, unit="rad", holds=hold,
-                                    how=how(hkey, f"{lim_txt}{rtxt}; {crit}"),
-                                    figure=None if rs else "fig5_maxstep"))
-        v3 = ms(p + "o3" + lim)
+            out.claims.append(MS.step_claim(f"ch5.max_step.order{k}" + suffix + rs, th, v, hold,
+                                            how(hkey, f"{lim_txt}{rtxt}; {crit}"), figure=fig))
+        v3 = step(p + "o3" + lim)
         out.claims.append(Claim(
             id="ch5.region_ratio" + suffix + rs,
             thesis="Sec. 5.7: the nonlinear controller's region of attraction is almost twice "
                    "that of the linearised controller",
-            measured=_ratio_text(v3, lin, amax), unit="ratio",
-            holds=steps.ratio_in(v3, lin, amax, 1.5, 2.5),
+            measured=_ratio_text(v3.value, lin.value, amax), unit="ratio",
+            holds=MS.region_ratio_holds(v3, lin),
             how=f"largest stable step of the order-3 regulator / linear one ({lim_txt}{rtxt}, "
                 f"settings as in ch5.max_step.*{rs}); holds if in [1.5, 2.5]; a value at the "
                 f"scan limit {amax:.3g} rad is only a lower bound (undecidable when the linear "
-                f"one reaches it too)", figure=None if rs else "fig5_maxstep"))
+                f"one reaches it too)", figure=fig))
     # gamma (Fig. 5.4)
     g3, g10 = ms(p + "o3.g3"), ms(p + "o3")
     row = srch.rows[p + "o3.g3"]

@@ -8,6 +8,7 @@ simulations are linear closed loops (python-control) of the full 14-state system
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import control
 import numpy as np
@@ -147,7 +148,7 @@ def _figures_for_case(plt, name: str, w: float, figs: tuple[str, ...], sims: dic
 
 
 def run(ctx: RunContext) -> ChapterResult:
-    """Claims and figures of Ch. 6 / App. D."""
+    """Claims and figures of Ch. 6 / App. D (one function per claim group, in this order)."""
     import matplotlib.pyplot as plt
 
     res = ChapterResult("ch6", "Chapter 6 / Appendix D: unmodeled dynamics and the robust "
@@ -155,61 +156,103 @@ def run(ctx: RunContext) -> ChapterResult:
     ctx.progress("ch6: Appendix D as printed")
     ev = evaluate_printed()
     d = load_appendix_d()
-    s_ = d.split
     cp, cs = ev["controllers"]["proposed"], ev["controllers"]["standard"]
-    how_k = ("closed loop of the full printed 14-state system (A_x, A_xv, A_v, B_x, B_v) with "
-             "the printed controller, A + k Delta_A: first k > 0 (scan of 400 points on (0, 10] "
-             "+ bisection to 1e-6) where the spectral abscissa reaches 0")
-    res.claims.append(Claim(
-        "appD.kstar.proposed", "6.6: with 1.17 Delta_A the proposed design stays stable "
-        "(so k* > 1.17)", cp["kstar"], "", bool(cp["kstar"] > 1.17),
-        how_k + "; holds if k* > 1.17. " + cp["kstar_message"]))
-    res.claims.append(Claim(
-        "appD.kstar.standard", "6.6: the standard design becomes unstable at 1.17 Delta_A "
-        "(k* ~ 1.17)", cs["kstar"], "", bool(abs(cs["kstar"] - 1.17) <= 0.05 * 1.17),
-        how_k + "; holds if k* is within 5 % of 1.17. " + cs["kstar_message"]))
-    res.claims.append(Claim(
-        "appD.stable_at.proposed.1.17", "6.6: proposed design stable with 1.17 Delta_A",
-        cp["stable_at_1.17"], "", bool(cp["stable_at_1.17"]),
-        f"spectral abscissa at k = 1.17: {cp['abscissa_at_1.17']:.4g} 1/s; holds if < 0"))
-    res.claims.append(Claim(
-        "appD.stable_at.standard.1.17", "6.6: standard design unstable with 1.17 Delta_A",
-        cs["stable_at_1.17"], "", not cs["stable_at_1.17"],
-        f"spectral abscissa at k = 1.17: {cs['abscissa_at_1.17']:.4g} 1/s; holds if >= 0"))
-    u = ev["unmodeled"]
-    res.claims.append(Claim(
-        "appD.hinf_unmodeled", "6.3: the unmodeled dynamics (A_v, B_v, C_v) of App. D have a "
-        "finite H-infinity norm bounded by (6.15)", u["hinf_norm"], "",
-        bool(u["bound_6_15_first_block"] >= u["hinf_norm"]),
-        f"Bruinsma-Steinbuch norm of the printed (A_v, B_v, C_v): {u['hinf_norm']:.6g} at "
-        f"{u['peak_frequency']:.5g} rad/s; (6.15) (general form, first block) = "
-        f"{u['bound_6_15_first_block']:.6g}; holds if the bound is >= the norm",
-        figure="figF_unmodeled"))
-    res.claims.extend(_table_a3_claims(d))
-    res.claims.extend(_delta_readings(d))
+    res.claims.extend(_printed_claims(ev, d))
     ctx.progress("ch6: procedure 6.5.1 on the printed App. D system")
     sel_d = select_modes_state_space(d.A, d.B)
     res.claims.extend(_mode_selection_claims("appD.min_plant_modes", sel_d, "the printed "
                                              "App. D system (re-partitioned at every i)"))
-    for key, c in (("proposed", cp), ("standard", cs)):
-        res.claims.append(Claim(
-            f"appD.nominal_stable.{key}", f"App. D: the printed {key} controller stabilises "
-            "the nominal system", c["nominal_stable"], "", bool(c["nominal_stable"]),
-            f"spectral abscissa of the nominal closed loop {c['nominal_abscissa']:.4g} 1/s"))
-
-    # fractional perturbations (6.38)-(6.40) on the printed plant
+    res.claims.extend(_nominal_claims(cp, cs))
     ctx.progress("ch6: Monte-Carlo of the fractional perturbation (6.40)")
-    samples = ctx.resolution(40, 200, 1000)
+    res.claims.append(_fractional_claim(d, ctx.resolution(40, 200, 1000)))
+    ctx.progress("ch6: unmodeled dynamics and mode selection on our model")
+    mm6 = modal_model(default_arm(6))
+    mm10 = modal_model(default_arm(10))
+    rows10 = _unmodeled_rows(mm10)
+    res.claims.extend(_our_model_claims(mm6, rows10, d))
+    sel6 = select_modes(mm6)
+    sel10 = select_modes(mm10)
+    res.claims.extend(_mode_selection_claims(
+        "ch6.min_plant_modes", sel6, "the 6-mode default arm",
+        extra="10-mode arm: " + ", ".join(f"{r} {sel10.plant_modes(r)}" for r in READINGS)))
+    ctx.progress("ch6: closed-loop responses of the printed loops")
+    npts = ctx.resolution(1500, 4000, 10000)
+    t_end = ctx.resolution(10.0, 20.0, 40.0)
+    sims_all = _printed_simulations(plt, res, d, t_end, npts)
+    res.claims.extend(_step_claims(sims_all, cp, cs, t_end, npts))
+    ctx.progress("ch6: Theorem 6.3 redesign on the App. D matrices (internal model per omega)")
+    rd = _redesign_appendix_d(d, sel_d)
+    res.claims.extend(_sine_claims(d, cp, cs, rd))
+    res.claims.extend(_attenuation_claims(sims_all, t_end))
+    res.figures.append(_fig6_2(plt, rows10))
+    ctx.progress("ch6: our redesign on the model")
+    red = _redesign(mm6, t_end=ctx.resolution(60.0, 120.0, 200.0), npts=npts)
+    res.figures.append(_redesign_figure(plt, red))
+    res.claims.append(_redesign_claim(red))
+    res.notes = _notes(ev, sel6, sel10, sel_d, rd)
+    return res
+
+
+def _printed_claims(ev: dict, d: Any) -> list[Claim]:
+    """6.6 / App. D as printed: k* of both designs, stability at 1.17 Delta_A, the norm of
+    the printed unmodeled dynamics, Table A.3 and the Delta_A readings."""
+    cp, cs = ev["controllers"]["proposed"], ev["controllers"]["standard"]
+    how_k = ("closed loop of the full printed 14-state system (A_x, A_xv, A_v, B_x, B_v) with "
+             "the printed controller, A + k Delta_A: first k > 0 (scan of 400 points on (0, 10] "
+             "+ bisection to 1e-6) where the spectral abscissa reaches 0")
+    u = ev["unmodeled"]
+    return [
+        Claim("appD.kstar.proposed", "6.6: with 1.17 Delta_A the proposed design stays stable "
+              "(so k* > 1.17)", cp["kstar"], "", bool(cp["kstar"] > 1.17),
+              how_k + "; holds if k* > 1.17. " + cp["kstar_message"]),
+        Claim("appD.kstar.standard", "6.6: the standard design becomes unstable at 1.17 "
+              "Delta_A (k* ~ 1.17)", cs["kstar"], "",
+              bool(abs(cs["kstar"] - 1.17) <= 0.05 * 1.17),
+              how_k + "; holds if k* is within 5 % of 1.17. " + cs["kstar_message"]),
+        Claim("appD.stable_at.proposed.1.17", "6.6: proposed design stable with 1.17 Delta_A",
+              cp["stable_at_1.17"], "", bool(cp["stable_at_1.17"]),
+              f"spectral abscissa at k = 1.17: {cp['abscissa_at_1.17']:.4g} 1/s; holds if < 0"),
+        Claim("appD.stable_at.standard.1.17", "6.6: standard design unstable with 1.17 "
+              "Delta_A", cs["stable_at_1.17"], "", not cs["stable_at_1.17"],
+              f"spectral abscissa at k = 1.17: {cs['abscissa_at_1.17']:.4g} 1/s; "
+              f"holds if >= 0"),
+        Claim("appD.hinf_unmodeled", "6.3: the unmodeled dynamics (A_v, B_v, C_v) of App. D "
+              "have a finite H-infinity norm bounded by (6.15)", u["hinf_norm"], "",
+              bool(u["bound_6_15_first_block"] >= u["hinf_norm"]),
+              f"Bruinsma-Steinbuch norm of the printed (A_v, B_v, C_v): {u['hinf_norm']:.6g} "
+              f"at {u['peak_frequency']:.5g} rad/s; (6.15) (general form, first block) = "
+              f"{u['bound_6_15_first_block']:.6g}; holds if the bound is >= the norm",
+              figure="figF_unmodeled"),
+        *_table_a3_claims(d),
+        *_delta_readings(d),
+    ]
+
+
+def _nominal_claims(cp: dict, cs: dict) -> list[Claim]:
+    """App. D: both printed controllers stabilise the nominal system."""
+    return [Claim(
+        f"appD.nominal_stable.{key}", f"App. D: the printed {key} controller stabilises "
+        "the nominal system", c["nominal_stable"], "", bool(c["nominal_stable"]),
+        f"spectral abscissa of the nominal closed loop {c['nominal_abscissa']:.4g} 1/s")
+        for key, c in (("proposed", cp), ("standard", cs))]
+
+
+def _fractional_claim(d: Any, samples: int) -> Claim:
+    """Fractional perturbations (6.38)-(6.40) of the printed plant, Monte-Carlo."""
+    s_ = d.split
     norms = (0.25, 0.5, 1.0, 2.0)
     frac = {}
     for key in ("proposed", "standard"):
         ctrl = d.controllers[key]
+
+        def loop_of(Af: np.ndarray, Bf: np.ndarray, ctrl: Any = ctrl) -> np.ndarray:
+            return np.asarray(closed_loop(Af, Bf, ctrl, d.n_x).A)
+
         frac[key] = [monte_carlo_fractional(
-            s_.A_x, s_.A_xv, s_.B_x, s_.A_v, s_.B_v,
-            lambda Af, Bf, ctrl=ctrl: np.asarray(closed_loop(Af, Bf, ctrl, d.n_x).A),
+            s_.A_x, s_.A_xv, s_.B_x, s_.A_v, s_.B_v, loop_of,
             norm=nv, samples=samples, seed=1).stable_fraction for nv in norms]
     better = all(p_ >= q_ for p_, q_ in zip(frac["proposed"], frac["standard"]))
-    res.claims.append(Claim(
+    return Claim(
         "ch6.fractional_mc", "6.5.4 / 6.6: the proposed design handles parametric uncertainty "
         "better than the standard one", ", ".join(
             f"||D_AB|| = {nv:g}: {fp:.2f} vs {fs:.2f}" for nv, fp, fs in
@@ -218,35 +261,34 @@ def run(ctx: RunContext) -> ChapterResult:
         f"random Delta_AB = (dA_x : dA_xv : dB_x) of (6.40), i.i.d. normal entries scaled to "
         f"the spectral norm shown, {samples} samples per norm (seed 1), printed App. D plant "
         "and controllers; holds if the proposed stable fraction is >= the standard one at "
-        "every norm"))
+        "every norm")
 
-    # ---------------------------------------------------------- our model: 6.3.2, 6.5.1
-    ctx.progress("ch6: unmodeled dynamics and mode selection on our model")
-    mm6 = modal_model(default_arm(6))
-    mm10 = modal_model(default_arm(10))
-    s4 = mm6.split(4)
-    un4 = unmodeled_norms(s4.A_v, s4.B_v, s4.C_v, first_index=4)
-    res.claims.extend(_bound_claims(s4, un4, d))
+
+def _unmodeled_rows(mm10: Any) -> list[tuple[int, float, float, float]]:
+    """(i, ||block #i||, ||blocks #i..#10||, bound (6.15)) of the 10-mode arm (Fig. 6.2)."""
     rows10 = []
     for i in range(1, 11):
         s = mm10.split(i)
         uu = unmodeled_norms(s.A_v, s.B_v, s.C_v, first_index=i)
         rows10.append((i, uu.first_block, uu.exact, uu.bound_6_15))
+    return rows10
+
+
+def _our_model_claims(mm6: Any, rows10: list[tuple[int, float, float, float]], d: Any
+                      ) -> list[Claim]:
+    """6.3.2 on our model: the bound (6.15) claims and the first-block closeness."""
+    s4 = mm6.split(4)
+    un4 = unmodeled_norms(s4.A_v, s4.B_v, s4.C_v, first_index=4)
     reld = max(abs(a - b) / b for _, a, b, _ in rows10)
-    res.claims.append(Claim(
+    return [*_bound_claims(s4, un4, d), Claim(
         "ch6.first_block", "6.3.2 / Fig. 6.2: the norms of block #i and of blocks #i..#10 are "
         "considerably close", reld, "max relative difference",
-        bool(reld < 0.1), "10-mode default arm, i = 1..10; holds if < 10 %", figure="fig6_2"))
-    sel6 = select_modes(mm6)
-    sel10 = select_modes(mm10)
-    res.claims.extend(_mode_selection_claims(
-        "ch6.min_plant_modes", sel6, "the 6-mode default arm",
-        extra="10-mode arm: " + ", ".join(f"{r} {sel10.plant_modes(r)}" for r in READINGS)))
+        bool(reld < 0.1), "10-mode default arm, i = 1..10; holds if < 10 %", figure="fig6_2")]
 
-    # ---------------------------------------------------------- 6.6 simulations (printed)
-    ctx.progress("ch6: closed-loop responses of the printed loops")
-    npts = ctx.resolution(1500, 4000, 10000)
-    t_end = ctx.resolution(10.0, 20.0, 40.0)
+
+def _printed_simulations(plt: Any, res: ChapterResult, d: Any, t_end: float, npts: int
+                         ) -> dict[str, dict[str, dict]]:
+    """6.6: the printed loops' step and sine responses (figures 6.5-6.16 added to ``res``)."""
     t = np.linspace(0.0, t_end, npts)
     sims_all = {}
     for name, w, figs in CASES:
@@ -254,31 +296,41 @@ def run(ctx: RunContext) -> ChapterResult:
                 for key in ("proposed", "standard")}
         sims_all[name] = sims
         res.figures.extend(_figures_for_case(plt, name, w, figs, sims, d.n_x))
+    return sims_all
+
+
+def _step_claims(sims_all: dict[str, dict[str, dict]], cp: dict, cs: dict, t_end: float,
+                 npts: int) -> list[Claim]:
+    """Figs. 6.5-6.7: step tracking of both printed designs and their control effort."""
     sp, ss_ = sims_all["step"]["proposed"], sims_all["step"]["standard"]
     err = {k: float(abs(s["y"][-1] - 1.0)) for k, s in (("proposed", sp), ("standard", ss_))}
-    res.claims.append(Claim(
+    return [Claim(
         "ch6.step.tracking", "Figs. 6.5-6.7: both designs regulate the tip to a step",
         max(err.values()), "rad (max final |y - 1|)", bool(max(err.values()) < 0.05),
         f"nominal printed loops, t = {t_end:g} s ({npts} points): final error proposed "
         f"{err['proposed']:.3g}, standard {err['standard']:.3g}; DC gains "
         f"{cp['step_dc_gain']:.6f}, {cs['step_dc_gain']:.6f}; holds if both < 0.05",
-        figure="fig6_5"))
-    res.claims.extend(_effort_claims(sp, ss_, t_end, npts))
-    ctx.progress("ch6: Theorem 6.3 redesign on the App. D matrices (internal model per omega)")
-    rd = _redesign_appendix_d(d, sel_d)
-    res.claims.extend(_sine_claims(d, cp, cs, rd))
+        figure="fig6_5"), *_effort_claims(sp, ss_, t_end, npts)]
+
+
+def _attenuation_claims(sims_all: dict[str, dict[str, dict]], t_end: float) -> list[Claim]:
+    """Figs. 6.8/6.12/6.16: attenuation ratio gamma_1 / gamma_2 of the printed designs."""
+    out = []
     for name, fig in (("step", "fig6_8"), ("sine1", "fig6_12"), ("sine4", "fig6_16")):
         sims = sims_all[name]
         ratio = float(sims["proposed"]["att"][-1] / sims["standard"]["att"][-1])
-        res.claims.append(Claim(
+        out.append(Claim(
             f"ch6.attenuation.{name}", "Figs. 6.8/6.12/6.16: the proposed design attenuates "
             "better (gamma_1 / gamma_2 < 1)", ratio, "gamma_1 / gamma_2 at t_end",
             bool(ratio < 1.0),
             "gamma_j(t) = ||[y - r; u]||_2 / ||y_v||_2 over [0, t] for design j on the nominal "
             f"printed system (y_v = C_v v; the perturbation signal is 0 at k = 0), t_end = "
             f"{t_end:g} s; holds if < 1", figure=fig))
+    return out
 
-    # ---------------------------------------------------------- fig 6.2
+
+def _fig6_2(plt: Any, rows10: list[tuple[int, float, float, float]]) -> FigureOut:
+    """Fig. 6.2: norm of the unmodeled dynamics vs the first unmodeled mode."""
     f, ax = plt.subplots(figsize=(8, 4.5), constrained_layout=True)
     ii = [r[0] for r in rows10]
     ax.semilogy(ii, [r[1] for r in rows10], "-o", label="block #i")
@@ -288,23 +340,20 @@ def run(ctx: RunContext) -> ChapterResult:
            title="Norm of the unmodeled dynamics, 10-mode default arm")
     ax.legend()
     ax.grid(alpha=0.3, which="both")
-    res.figures.append(FigureOut("fig6_2", f, "H-infinity norm of the unmodeled dynamics vs "
-                                              "the first unmodeled mode i (10-mode arm)."))
+    return FigureOut("fig6_2", f, "H-infinity norm of the unmodeled dynamics vs "
+                                  "the first unmodeled mode i (10-mode arm).")
 
-    # ---------------------------------------------------------- our redesign
-    ctx.progress("ch6: our redesign on the model")
-    red = _redesign(mm6, t_end=ctx.resolution(60.0, 120.0, 200.0), npts=npts)
-    res.figures.append(_redesign_figure(plt, red))
-    res.claims.append(Claim(
+
+def _redesign_claim(red: dict) -> Claim:
+    """6.6: our Theorem 6.3 redesign stabilises the 6-mode arm."""
+    return Claim(
         "ch6.redesign.stable", "6.6: the proposed design (3 plant modes) stabilises the 6-mode "
         "arm", red["full_stable"], "", bool(red["full_stable"]),
         f"our Theorem 6.3 redesign on the 6-mode default model, gamma = {red['gamma']:.4g} "
         f"(geometric mean of gamma_opt = {red['gamma_opt']:.4g} and 1/gamma_v = "
         f"{red['inv_gv']:.4g}); k* under Delta_A = diag(...) of App. D not applicable (other "
         f"coordinates); holds if all full closed-loop poles have Re < 0",
-        figure="fig6_redesign"))
-    res.notes = _notes(ev, sel6, sel10, sel_d, rd)
-    return res
+        figure="fig6_redesign")
 
 
 def _redesign(mm, *, t_end: float, npts: int) -> dict:

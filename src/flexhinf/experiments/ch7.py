@@ -4,16 +4,19 @@ from __future__ import annotations
 
 import functools
 import math
-from typing import Any
+from collections.abc import Sequence
+from typing import Any, cast
 
 import numpy as np
 
 from ..exceptions import FlexhinfError
+from ..models.arm import ArmModel
+from . import maxstep as MS
 from . import steps
 from .base import ChapterResult, Claim, FigureOut, MediaOut, RunContext
 from .plotting import longest, mark_lower_bounds, reference_band, status_of
 
-TWO_PI = 2 * math.pi
+TWO_PI = MS.TWO_PI
 _f = steps.fmt_step
 ORDERS = (1, 2, 3)
 
@@ -74,45 +77,42 @@ def run(ctx: RunContext) -> ChapterResult:
     def how(key: str, extra: str = "") -> str:
         return srch.how(key, extra) + "; " + split
 
+    def step(key: str) -> MS.Capped:
+        return MS.Capped(ms(key), amax)
+
     for lim, suffix, lim_txt in (("", "", "no torque limit"),
                                  (".lim", ".limited", f"{steps.REALISTIC_TORQUE:g} N m limit")):
-        lin, o2, o3 = ms("o1" + lim), ms("o2" + lim), ms("o3" + lim)
-        out.claims.append(Claim(
-            id="ch7.max_step.linear" + suffix,
-            thesis="Sec. 7.7 / Figs. 7.5-7.6: the linearised controller results in instability "
-                   "for a 2 pi rad rotation of the hub", measured=lin, unit="rad",
-            holds=None if math.isnan(lin) else lin < TWO_PI,
-            how=how("o1" + lim, f"{lim_txt}; holds if the largest stable step is below 2 pi "
-                    f"(a value >= {amax:.3g} means no instability up to the scan limit)"),
+        lin, o2, o3 = step("o1" + lim), step("o2" + lim), step("o3" + lim)
+        out.claims.append(MS.step_claim(
+            "ch7.max_step.linear" + suffix,
+            "Sec. 7.7 / Figs. 7.5-7.6: the linearised controller results in instability "
+            "for a 2 pi rad rotation of the hub", lin, lin.below(TWO_PI),
+            how("o1" + lim, f"{lim_txt}; holds if the largest stable step is below 2 pi "
+                f"(a value >= {amax:.3g} means no instability up to the scan limit)"),
             figure="fig7_maxstep"))
-        out.claims.append(Claim(
-            id="ch7.max_step.order3" + suffix,
-            thesis="Sec. 7.7 / Figs. 7.5-7.6: the third-order controller performs a complete "
-                   "rotation (2 pi) of the hub in a stable manner", measured=o3, unit="rad",
-            holds=None if math.isnan(o3) else o3 >= TWO_PI,
-            how=how("o3" + lim, f"{lim_txt}; holds if the largest stable step is >= 2 pi"),
+        out.claims.append(MS.step_claim(
+            "ch7.max_step.order3" + suffix,
+            "Sec. 7.7 / Figs. 7.5-7.6: the third-order controller performs a complete "
+            "rotation (2 pi) of the hub in a stable manner", o3, o3.at_least(TWO_PI),
+            how("o3" + lim, f"{lim_txt}; holds if the largest stable step is >= 2 pi"),
             figure="fig7_maxstep"))
-        same, extra, diff = steps.same_law(steps.regulator(cfgs["o2" + lim]),
-                                           steps.regulator(cfgs["o1" + lim]))
-        out.claims.append(Claim(
-            id="ch7.order2" + suffix,
-            thesis="Sec. 7.7: the second-order controller did not improve the performance "
-                   "considerably", measured=o2, unit="rad",
-            holds=True if same else steps.close_to(o2, lin, amax, rel=0.1, res=res_rad),
-            how=how("o2" + lim, f"{lim_txt}; " + (
-                f"FACT (by construction, not a simulated verdict): the design vector field "
-                f"is odd, so the degree-2 coefficients of u* vanish (max |c| of degree 2 / "
-                f"max |c| = {extra:.1e}, linear terms equal to {diff:.1e}): the order-2 law IS "
-                f"the linear law; simulated: linear {_f(lin)} rad" if same else
-                f"holds if the order-2 largest stable step is within 10 % of the linear one "
-                f"(the order-2 law differs from the linear one: {extra:.2e})")),
+        law = steps.same_law(steps.regulator(cfgs["o2" + lim]), steps.regulator(cfgs["o1" + lim]))
+        out.claims.append(MS.step_claim(
+            "ch7.order2" + suffix,
+            "Sec. 7.7: the second-order controller did not improve the performance "
+            "considerably", o2, MS.order2_holds(o2, lin, law, res=res_rad),
+            how("o2" + lim, f"{lim_txt}; " + (
+                MS.odd_law_text(law[1], law[2]) + f"; simulated: linear {_f(lin.value)} rad"
+                if law[0] else
+                "holds if the order-2 largest stable step is within 10 % of the linear one "
+                + MS.law_differs_text(law[1]))),
             figure="fig7_maxstep"))
         out.claims.append(Claim(
             id="ch7.larger_domain" + suffix,
             thesis="Sec. 7.7: the new modeling approach gives a larger domain of validity with "
                    "the nonlinear controller than with the linear one",
-            measured=f"order 3: {_f(o3)} rad, linear: {_f(lin)} rad", unit="",
-            holds=steps.less_than(lin, o3, amax, res=res_rad),
+            measured=f"order 3: {_f(o3.value)} rad, linear: {_f(lin.value)} rad", unit="",
+            holds=lin.less(o3, res=res_rad),
             how=f"{lim_txt}; holds if the order-3 largest stable step exceeds the linear one by "
                 f"more than the resolution ({res_rad:g} rad); capped at {amax:.3g} rad; "
                 + split, figure="fig7_maxstep"))
@@ -122,7 +122,7 @@ def run(ctx: RunContext) -> ChapterResult:
         thesis="Sec. 7.7 (model (7.26) taken with its Coulomb friction): the third-order "
                "controller performs a 2 pi rotation",
         measured=f"order 3: {_f(v3)} rad, linear: {_f(v1)} rad", unit="",
-        holds=None if math.isnan(v3) else v3 >= TWO_PI,
+        holds=step("o3.fd").at_least(TWO_PI),
         how=how("o3.fd", "the Coulomb sigmoid's Taylor series converges only for |w| < "
                 "0.21 rad/s; holds if order 3 >= 2 pi"), figure="fig7_maxstep"))
     _maxstep_figure(out, ms, amax)
@@ -153,8 +153,10 @@ def _roa(ctx: RunContext, out: ChapterResult, cfgs: dict[str, dict[str, Any]]) -
     frac = {}
     for ax, (key, lab) in zip(axes, (("o1", "linear"), ("o3", "order 3"))):
         loop = steps.closed_loop(cfgs[key], 0.0)
-        sl = roa_slice(loop, i_index=0, j_index=loop.plant.m + 1, xs=xs, ys=ys, horizon=30.0,
-                       tol=5e-2, state_bound=None)
+        m = cast(ArmModel, loop.plant).m  # the nonlinear arm: the hub velocity is m + 1
+        sl = roa_slice(loop, i_index=0, j_index=m + 1, xs=cast("Sequence[float]", xs),
+                       ys=cast("Sequence[float]", ys), horizon=30.0, tol=5e-2,
+                       state_bound=None)
         frac[lab] = float(np.mean(sl.stable))
         ax.contourf(xs, ys, sl.stable.T.astype(float), levels=[-0.5, 0.5, 1.5],
                     colors=["#f4c7c3", "#b7e1cd"])

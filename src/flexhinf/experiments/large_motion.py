@@ -20,15 +20,19 @@ only where an instability ended the interval), and undecidable otherwise.
 from __future__ import annotations
 
 import math
-from typing import Any
+from collections.abc import Sequence
+from typing import Any, cast
 
 import numpy as np
 
+from ..models.arm import ArmModel
+from . import maxstep as MS
 from . import steps
 from .base import ChapterResult, Claim, FigureOut, RunContext
+from .maxstep import Bound
 from .plotting import longest, reference_band, status_of
 
-TWO_PI = 2 * math.pi
+TWO_PI = MS.TWO_PI
 TRUTH_MODES = 10
 DEFLECTION_BOUND = 0.1
 SUFFIX = ".stiffened"
@@ -63,86 +67,6 @@ def configs(ctx: RunContext) -> dict[str, dict[str, Any]]:
     return c
 
 
-# --------------------------------------------------------------------- verdict helpers
-class Bound:
-    """A largest stable step read with its meaning: ``exact`` when an instability ended
-    the stable interval, else a lower bound (validity or scan limit); NaN when none."""
-
-    def __init__(self, row: dict[str, Any]):
-        v = row.get("max_stable", math.nan)
-        self.value = math.nan if v is None else float(v)
-        self.limited_by = str(row.get("limited_by", "none_stable"))
-        self.exact = self.limited_by == "instability"
-        self.row = row
-
-    @property
-    def lower(self) -> bool:
-        """Only a lower bound of the stability boundary is known."""
-        return not self.exact and not math.isnan(self.value)
-
-    def text(self) -> str:
-        """For a ``measured`` string."""
-        if math.isnan(self.value):
-            st = self.row.get("failure_status") or "not stable"
-            return f"none stable and valid (smallest step: {st})"
-        kind = {"instability": "then unstable", "outside_validity":
-                "then outside the model's validity", "scan_limit": "scan limit"}[self.limited_by]
-        pk = self.row.get("peak_deflection_stable_rel", math.nan)
-        return (f"{'>= ' if self.lower else ''}{self.value:.3f} rad ({kind}; peak |w(L0)|/L0 "
-                f"of the stable steps {pk:.3g})")
-
-
-def at_least(a: Bound, thr: float) -> bool | None:
-    """Is the stability boundary >= thr?"""
-    if math.isnan(a.value):
-        return None if a.limited_by == "none_stable" and a.row.get(
-            "failure_status") == "outside_validity" else False
-    if a.value >= thr:
-        return True
-    return False if a.exact else None
-
-
-def below(a: Bound, thr: float) -> bool | None:
-    """Is the stability boundary < thr (an instability below thr)?"""
-    r = at_least(a, thr)
-    return None if r is None else not r
-
-
-def less(a: Bound, b: Bound, res: float) -> bool | None:
-    """Is a's boundary smaller than b's by more than ``res``?"""
-    if math.isnan(a.value) or math.isnan(b.value):
-        return None
-    if a.exact and a.value < b.value - res:
-        return True  # b's boundary is >= b.value
-    if b.exact and a.value >= b.value - res:
-        return False  # a's boundary is >= a.value
-    return None
-
-
-def close(a: Bound, b: Bound, *, rel: float, res: float) -> bool | None:
-    """|a - b| <= max(rel b, res), decidable only where the bounds allow it."""
-    if math.isnan(a.value) or math.isnan(b.value):
-        return None
-    tol = max(rel * abs(b.value), res)
-    if a.exact and b.exact:
-        return abs(a.value - b.value) <= tol
-    if a.lower and b.exact and a.value > b.value + tol:
-        return False
-    if b.lower and a.exact and b.value > a.value + tol:
-        return False
-    return None
-
-
-def ratio_in(num: Bound, den: Bound, lo: float, hi: float) -> bool | None:
-    """lo <= num / den <= hi with both read as bounds."""
-    if math.isnan(num.value) or math.isnan(den.value) or den.value <= 0 or not den.exact:
-        return None
-    r = num.value / den.value
-    if num.exact:
-        return lo <= r <= hi
-    return False if r > hi else None
-
-
 # ----------------------------------------------------------------------------- chapter
 def run(ctx: RunContext) -> ChapterResult:
     """Claims and figures of the large-motion comparisons on the stiffened model."""
@@ -173,33 +97,27 @@ def run(ctx: RunContext) -> ChapterResult:
 def _ch5_claims(out: ChapterResult, B: dict[str, Bound], how: Any, res: float,
                 crit: str) -> None:
     lin, o2, o3, o5 = B["ch5.o1"], B["ch5.o2"], B["ch5.o3"], B["ch5.o5"]
-    out.claims.append(Claim(
-        id="ch5.max_step.linear" + SUFFIX,
-        thesis="Sec. 5.6.1 / Fig. 5.6: the linear H-infinity controller becomes unstable "
-               "beyond a 3.6 rad step (here on the stiffened truth model)",
-        measured=lin.text(), unit="",
-        holds=(abs(lin.value - 3.6) <= 0.36 if lin.exact else
-               (False if lin.lower and lin.value > 3.96 else None)),
-        how=how("ch5.o1", "holds if an instability ends the stable interval within 10 % of "
-                "3.6 rad" + crit)))
-    out.claims.append(Claim(
-        id="ch5.max_step.order3" + SUFFIX,
-        thesis="Sec. 5.6.1 / Fig. 5.6: the third-order controller performs a 2 pi rad "
-               "maneuver in a stable manner (stiffened truth model)",
-        measured=o3.text(), unit="", holds=at_least(o3, TWO_PI),
-        how=how("ch5.o3", "holds if the largest stable step is >= 2 pi" + crit)))
-    out.claims.append(Claim(
-        id="ch5.max_step.order2" + SUFFIX,
-        thesis="Sec. 5.6.1: the second-order controller does not improve considerably on the "
-               "linear one (stiffened truth model)",
-        measured=o2.text(), unit="", holds=close(o2, lin, rel=0.1, res=res),
-        how=how("ch5.o2", "holds if within 10 % of the linear controller's" + crit)))
-    out.claims.append(Claim(
-        id="ch5.max_step.order5" + SUFFIX,
-        thesis="Sec. 5.6.1: the fifth-order controller performs identically to the "
-               "third-order one (stiffened truth model)",
-        measured=o5.text(), unit="", holds=close(o5, o3, rel=0.1, res=res),
-        how=how("ch5.o5", "holds if within 10 % of the third-order controller's" + crit)))
+    out.claims.append(MS.step_claim(
+        "ch5.max_step.linear" + SUFFIX,
+        "Sec. 5.6.1 / Fig. 5.6: the linear H-infinity controller becomes unstable "
+        "beyond a 3.6 rad step (here on the stiffened truth model)", lin, lin.near(3.6, 0.1),
+        how("ch5.o1", "holds if an instability ends the stable interval within 10 % of "
+            "3.6 rad" + crit)))
+    out.claims.append(MS.step_claim(
+        "ch5.max_step.order3" + SUFFIX,
+        "Sec. 5.6.1 / Fig. 5.6: the third-order controller performs a 2 pi rad "
+        "maneuver in a stable manner (stiffened truth model)", o3, o3.at_least(TWO_PI),
+        how("ch5.o3", "holds if the largest stable step is >= 2 pi" + crit)))
+    out.claims.append(MS.step_claim(
+        "ch5.max_step.order2" + SUFFIX,
+        "Sec. 5.6.1: the second-order controller does not improve considerably on the "
+        "linear one (stiffened truth model)", o2, MS.order2_holds(o2, lin, None, res=res),
+        how("ch5.o2", "holds if within 10 % of the linear controller's" + crit)))
+    out.claims.append(MS.step_claim(
+        "ch5.max_step.order5" + SUFFIX,
+        "Sec. 5.6.1: the fifth-order controller performs identically to the "
+        "third-order one (stiffened truth model)", o5, o5.close(o3, rel=0.1, res=res),
+        how("ch5.o5", "holds if within 10 % of the third-order controller's" + crit)))
     ratio = o3.value / lin.value if lin.value and not math.isnan(lin.value) else math.nan
     out.claims.append(Claim(
         id="ch5.region_ratio" + SUFFIX,
@@ -207,7 +125,7 @@ def _ch5_claims(out: ChapterResult, B: dict[str, Bound], how: Any, res: float,
                "that of the linearised controller (stiffened truth model)",
         measured=(f"{'>= ' if o3.lower else ''}{ratio:.3f}" if not math.isnan(ratio)
                   and lin.exact else f"order 3: {o3.text()}; linear: {lin.text()}"),
-        unit="", holds=ratio_in(o3, lin, 1.5, 2.5),
+        unit="", holds=MS.region_ratio_holds(o3, lin),
         how="largest stable step of the order-3 regulator / linear one (settings as "
             "ch5.max_step.*.stiffened); holds if in [1.5, 2.5]; a ratio is formed only when "
             "an instability ends the linear interval (otherwise both are lower bounds)"))
@@ -218,7 +136,7 @@ def _ch5_claims(out: ChapterResult, B: dict[str, Bound], how: Any, res: float,
                "friction, the third-order controller handles larger motions than the linear "
                "one (stiffened truth model)",
         measured=f"order 3: {n3.text()}; linear: {n1.text()}", unit="",
-        holds=less(n1, n3, res),
+        holds=n1.less(n3, res=res),
         how=how("ch5.o3.nopert", "holds if the order-3 boundary exceeds the linear one by "
                 "more than the resolution" + crit)))
     d1, d3 = B["ch5.o1.ds"], B["ch5.o3.ds"]
@@ -227,7 +145,7 @@ def _ch5_claims(out: ChapterResult, B: dict[str, Bound], how: Any, res: float,
         thesis="(extension) designed on the stiffened model itself, the third-order "
                "controller handles larger steps than the linear one on the stiffened truth",
         measured=f"order 3: {d3.text()}; linear: {d1.text()}", unit="",
-        holds=less(d1, d3, res),
+        holds=d1.less(d3, res=res),
         how=how("ch5.o3.ds", "holds if the order-3 boundary exceeds the linear one by more "
                 "than the resolution" + crit)))
 
@@ -235,31 +153,27 @@ def _ch5_claims(out: ChapterResult, B: dict[str, Bound], how: Any, res: float,
 def _ch7_claims(out: ChapterResult, B: dict[str, Bound], how: Any, res: float,
                 crit: str) -> None:
     lin, o2, o3 = B["ch7.o1"], B["ch7.o2"], B["ch7.o3"]
-    out.claims.append(Claim(
-        id="ch7.max_step.linear" + SUFFIX,
-        thesis="Sec. 7.7 / Figs. 7.5-7.6: the linearised controller results in instability "
-               "for a 2 pi rad rotation of the hub (stiffened truth model)",
-        measured=lin.text(), unit="", holds=below(lin, TWO_PI),
-        how=how("ch7.o1", "holds if an instability ends the stable interval below 2 pi"
-                + crit)))
-    out.claims.append(Claim(
-        id="ch7.max_step.order3" + SUFFIX,
-        thesis="Sec. 7.7 / Figs. 7.5-7.6: the third-order controller performs a complete "
-               "rotation (2 pi) of the hub in a stable manner (stiffened truth model)",
-        measured=o3.text(), unit="", holds=at_least(o3, TWO_PI),
-        how=how("ch7.o3", "holds if the largest stable step is >= 2 pi" + crit)))
-    out.claims.append(Claim(
-        id="ch7.order2" + SUFFIX,
-        thesis="Sec. 7.7: the second-order controller did not improve the performance "
-               "considerably (stiffened truth model)",
-        measured=o2.text(), unit="", holds=close(o2, lin, rel=0.1, res=res),
-        how=how("ch7.o2", "holds if within 10 % of the linear one" + crit)))
+    out.claims.append(MS.step_claim(
+        "ch7.max_step.linear" + SUFFIX,
+        "Sec. 7.7 / Figs. 7.5-7.6: the linearised controller results in instability "
+        "for a 2 pi rad rotation of the hub (stiffened truth model)", lin, lin.below(TWO_PI),
+        how("ch7.o1", "holds if an instability ends the stable interval below 2 pi" + crit)))
+    out.claims.append(MS.step_claim(
+        "ch7.max_step.order3" + SUFFIX,
+        "Sec. 7.7 / Figs. 7.5-7.6: the third-order controller performs a complete "
+        "rotation (2 pi) of the hub in a stable manner (stiffened truth model)", o3,
+        o3.at_least(TWO_PI), how("ch7.o3", "holds if the largest stable step is >= 2 pi" + crit)))
+    out.claims.append(MS.step_claim(
+        "ch7.order2" + SUFFIX,
+        "Sec. 7.7: the second-order controller did not improve the performance "
+        "considerably (stiffened truth model)", o2, MS.order2_holds(o2, lin, None, res=res),
+        how("ch7.o2", "holds if within 10 % of the linear one" + crit)))
     out.claims.append(Claim(
         id="ch7.larger_domain" + SUFFIX,
         thesis="Sec. 7.7: larger domain with the nonlinear controller than with the linear "
                "one (stiffened truth model)",
         measured=f"order 3: {o3.text()}; linear: {lin.text()}", unit="",
-        holds=less(lin, o3, res),
+        holds=lin.less(o3, res=res),
         how=how("ch7.o3", "holds if the order-3 boundary exceeds the linear one by more "
                 "than the resolution" + crit)))
     d1, d3 = B["ch7.o1.ds"], B["ch7.o3.ds"]
@@ -268,7 +182,7 @@ def _ch7_claims(out: ChapterResult, B: dict[str, Bound], how: Any, res: float,
         thesis="(extension) designed on the stiffened 6-mode model, the third-order "
                "controller has a larger domain than the linear one on the stiffened truth",
         measured=f"order 3: {d3.text()}; linear: {d1.text()}", unit="",
-        holds=less(d1, d3, res),
+        holds=d1.less(d3, res=res),
         how=how("ch7.o3.ds", "holds if the order-3 boundary exceeds the linear one by more "
                 "than the resolution" + crit)))
 
@@ -341,8 +255,10 @@ def _roa(ctx: RunContext, out: ChapterResult, cfgs: dict[str, dict[str, Any]]) -
     fr = {}
     for key, lab in (("ch7.o1", "linear"), ("ch7.o3", "order 3")):
         loop = steps.closed_loop(cfgs[key], 0.0)
-        sl = roa_slice(loop, i_index=0, j_index=loop.plant.m + 1, xs=xs, ys=ys, horizon=30.0,
-                       tol=5e-2, state_bound=None, deflection_bound=DEFLECTION_BOUND)
+        m = cast(ArmModel, loop.plant).m  # the nonlinear arm: the hub velocity is m + 1
+        sl = roa_slice(loop, i_index=0, j_index=m + 1, xs=cast("Sequence[float]", xs),
+                       ys=cast("Sequence[float]", ys), horizon=30.0, tol=5e-2,
+                       state_bound=None, deflection_bound=DEFLECTION_BOUND)
         fr[lab] = sl.fractions()
     s1, s3 = fr["linear"], fr["order 3"]
     if s3["stable"] > s1["stable"] + s1["outside_validity"]:

@@ -39,15 +39,16 @@ from __future__ import annotations
 import functools
 import math
 import time
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal, cast
 
 import numpy as np
 
 from ..analysis.domains import StabilityCriterion, max_stable_step
 from ..exceptions import FlexhinfError
 from ..models.arm import ArmModel, default_arm
-from ..params import ArmParameters
+from ..params import ArmParameters, ModelKind
 from ..sim import signals as S
 from ..sim.closed_loop import ClosedLoop, ParametricPerturbation, simulate
 from ..sim.regulator import hji_controller as controller  # public adapter (was defined here)
@@ -106,7 +107,7 @@ def _arm(modes: int, friction: bool, kind: str = "thesis", arm: str = "") -> Arm
         return default_arm(int(modes), friction=bool(friction))
     params = arm_parameters(arm) if arm else ArmParameters()
     return ArmModel.from_params(params, modes=int(modes), friction=bool(friction),
-                                kind=kind)  # type: ignore[call-arg]
+                                kind=cast("ModelKind", kind))
 
 
 def arm(modes: int, friction: bool, kind: str = "thesis", arm: str = "") -> ArmModel:
@@ -199,8 +200,9 @@ def max_step_task(params: dict[str, Any]) -> dict[str, Any]:
     loop = closed_loop(cfg, 1.0)
     amps = scan_amplitudes(cfg)
     t1 = time.perf_counter()
-    res = max_stable_step(loop, amplitudes=amps, resolution=float(cfg["resolution"]),
-                          horizon=float(cfg["horizon"]), criterion=criterion(cfg),
+    res = max_stable_step(loop, amplitudes=cast("Sequence[float]", amps),
+                          resolution=float(cfg["resolution"]), horizon=float(cfg["horizon"]),
+                          criterion=criterion(cfg),
                           rtol=float(cfg["rtol"]), atol=float(cfg["atol"]), dt_out=0.02,
                           state_bound=None, max_steps=int(cfg["max_steps"]), threads=1,
                           deflection_bound=deflection_bound(cfg))
@@ -246,7 +248,8 @@ def run_configs(ctx: RunContext, configs: list[dict[str, Any]], *, name: str
     with ``status``, ``message`` and the task's metrics."""
     db = Path(ctx.out_dir) / ".cache" / "sweeps.sqlite"
     db.parent.mkdir(parents=True, exist_ok=True)
-    executor = "dask" if ctx.scheduler else ("serial" if ctx.jobs <= 1 else "process")
+    executor: Literal["serial", "process", "dask"] = (
+        "dask" if ctx.scheduler else ("serial" if ctx.jobs <= 1 else "process"))
     res = run_sweep(configs, max_step_task, db=db, sweep=name, task="max_step_task",
                     task_version=TASK_VERSION, workers=max(1, ctx.jobs), executor=executor,
                     scheduler=ctx.scheduler, chunk_size=1, progress=ctx.show_progress)

@@ -38,16 +38,14 @@ The paper's clamped-mass eigenfrequencies are 0.48, 1.80 Hz (link 1) and 2.18, 1
 
 from __future__ import annotations
 
-import difflib
 import math
-import tomllib
 from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
 from ..exceptions import ConfigError, PhysicalParameterError
-from ..params import MAX_CONFIG_BYTES, MAX_MODES, DampingSpec
+from ..params import MAX_MODES, DampingSpec, did_you_mean, is_real, read_toml, toml_value
 
 #: keys of a ``[[link]]`` table
 LINK_KEYS = ("length", "mass_per_length", "link_mass", "flexural_rigidity", "hub_inertia",
@@ -158,38 +156,22 @@ class MultiLinkParameters:
             for k in LINK_KEYS:
                 if k == "link_mass":
                     continue
-                lines.append(f"{k} = {_fmt(getattr(lk, k))}")
+                lines.append(f"{k} = {toml_value(getattr(lk, k))}")
             lines.append("")
-        lines += ["[payload]", f"mass = {_fmt(self.payload_mass)}",
-                  f"inertia = {_fmt(self.payload_inertia)}", "", "[damping]",
+        lines += ["[payload]", f"mass = {toml_value(self.payload_mass)}",
+                  f"inertia = {toml_value(self.payload_inertia)}", "", "[damping]",
                   f"model = \"{self.damping.model}\""]
         if self.damping.model == "sqrt_stiffness":
-            lines.append(f"coefficient = {_fmt(self.damping.coefficient)}")
+            lines.append(f"coefficient = {toml_value(self.damping.coefficient)}")
         else:
-            lines.append("ratios = [" + ", ".join(_fmt(r) for r in self.damping.ratios) + "]")
+            lines.append("ratios = [" + ", ".join(toml_value(r) for r in self.damping.ratios) + "]")
         if self.stiffening:
             lines += ["", "[model]", "stiffening = true"]
         return "\n".join(lines) + "\n"
 
 
-def _did_you_mean(key: str, options: object) -> str:
-    m = difflib.get_close_matches(key, list(options), n=1, cutoff=0.6)  # type: ignore[arg-type]
-    return f" (did you mean {m[0]!r}?)" if m else ""
-
-
 def _replace(lk: LinkSpec, **kw: Any) -> LinkSpec:
     return replace(lk, **kw)
-
-
-def _fmt(v: Any) -> str:
-    if isinstance(v, float):
-        t = f"{v:.15g}"
-        return t if any(c in t for c in ".eEn") else t + ".0"
-    return str(v)
-
-
-def _real(v: object) -> bool:
-    return isinstance(v, int | float) and not isinstance(v, bool)
 
 
 _POSITIVE = ("length", "mass_per_length", "flexural_rigidity")
@@ -210,7 +192,7 @@ def _problems(p: MultiLinkParameters) -> list[tuple[str, object, str]]:
         for name in _POSITIVE + _NONNEG:
             v = getattr(lk, name)
             key = f"link[{i}].{name}"
-            if not _real(v) or not math.isfinite(v):
+            if not is_real(v) or not math.isfinite(v):
                 probs.append((key, v, "must be a finite real number"))
             elif name in _POSITIVE and not v > 0:
                 probs.append((key, v, "must be > 0"))
@@ -226,7 +208,7 @@ def _problems(p: MultiLinkParameters) -> list[tuple[str, object, str]]:
                           "link mass > 1e-12 kg, EI / L^3 < 1e15 N/m)"))
     for name in ("payload_mass", "payload_inertia"):
         v = getattr(p, name)
-        if not _real(v) or not math.isfinite(v) or v < 0:
+        if not is_real(v) or not math.isfinite(v) or v < 0:
             probs.append((name, v, "must be a finite real number >= 0"))
     if not isinstance(p.stiffening, bool):
         probs.append(("stiffening", p.stiffening, "must be a boolean (True or False)"))
@@ -258,7 +240,7 @@ def multilink_preset(name: str) -> MultiLinkParameters:
         return de_luca_siciliano_1991()
     raise ConfigError(f"unknown multi-link preset {name!r}; available: "
                       f"{', '.join(sorted(MULTILINK_PRESETS))}"
-                      + _did_you_mean(name, MULTILINK_PRESETS))
+                      + did_you_mean(name, MULTILINK_PRESETS))
 
 
 # ----------------------------------------------------------------------------- TOML
@@ -283,7 +265,7 @@ def multilink_from_mapping(data: Mapping[str, Any]) -> MultiLinkParameters:
     unknown = [k for k in data if k not in SECTIONS]
     if unknown:
         raise ConfigError("unknown section(s) " + ", ".join(
-            f"[{k}]" + _did_you_mean(k, SECTIONS) for k in unknown)
+            f"[{k}]" + did_you_mean(k, SECTIONS) for k in unknown)
             + f"; a multi-link configuration has {', '.join(SECTIONS)}")
     raw_links = data.get("link")
     if raw_links is None:
@@ -302,13 +284,13 @@ def multilink_from_mapping(data: Mapping[str, Any]) -> MultiLinkParameters:
             key = f"link[{i}].{k}"
             if k not in LINK_KEYS:
                 probs.append((key, v, "unknown key; allowed: " + ", ".join(LINK_KEYS)
-                              + _did_you_mean(k, LINK_KEYS)))
+                              + did_you_mean(k, LINK_KEYS)))
             elif k == "modes":
                 if isinstance(v, bool) or not isinstance(v, int):
                     probs.append((key, v, f"must be an integer in 1..{MAX_MODES}"))
                 else:
                     vals[k] = v
-            elif not _real(v):
+            elif not is_real(v):
                 probs.append((key, v, "must be a real number"))
             else:
                 vals[k] = float(v)
@@ -338,11 +320,11 @@ def multilink_from_mapping(data: Mapping[str, Any]) -> MultiLinkParameters:
         for k, v in payload.items():
             if k not in PAYLOAD_KEYS:
                 probs.append((f"payload.{k}", v, "unknown key; allowed: mass, inertia"
-                              + _did_you_mean(k, PAYLOAD_KEYS)))
-            elif not _real(v):
+                              + did_you_mean(k, PAYLOAD_KEYS)))
+            elif not is_real(v):
                 probs.append((f"payload.{k}", v, "must be a real number"))
-        pm = payload.get("mass", 0.0) if _real(payload.get("mass", 0.0)) else 0.0
-        pj = payload.get("inertia", 0.0) if _real(payload.get("inertia", 0.0)) else 0.0
+        pm = payload.get("mass", 0.0) if is_real(payload.get("mass", 0.0)) else 0.0
+        pj = payload.get("inertia", 0.0) if is_real(payload.get("inertia", 0.0)) else 0.0
     damping = _damping(data.get("damping", {}), probs)
     model = data.get("model", {})
     stiff = False
@@ -352,7 +334,7 @@ def multilink_from_mapping(data: Mapping[str, Any]) -> MultiLinkParameters:
         for k, v in model.items():
             if k not in MODEL_KEYS:
                 probs.append((f"model.{k}", v, "unknown key; allowed: modes, stiffening"
-                              + _did_you_mean(k, MODEL_KEYS)))
+                              + did_you_mean(k, MODEL_KEYS)))
         stiff = model.get("stiffening", False)
         if not isinstance(stiff, bool):
             probs.append(("model.stiffening", stiff, "must be a boolean (true or false)"))
@@ -391,7 +373,7 @@ def _damping(d: object, probs: list[tuple[str, object, str]]) -> DampingSpec:
     for k, v in d.items():
         if k not in DAMPING_KEYS:
             probs.append((f"damping.{k}", v, "unknown key; allowed: model, coefficient, ratios"
-                          + _did_you_mean(k, DAMPING_KEYS)))
+                          + did_you_mean(k, DAMPING_KEYS)))
     if not d:
         return base
     model = d.get("model", "ratios" if "ratios" in d else "sqrt_stiffness")
@@ -400,35 +382,19 @@ def _damping(d: object, probs: list[tuple[str, object, str]]) -> DampingSpec:
         return base
     if model == "sqrt_stiffness":
         c = d.get("coefficient", 0.2)
-        if not _real(c) or not math.isfinite(c) or c < 0:
+        if not is_real(c) or not math.isfinite(c) or c < 0:
             probs.append(("damping.coefficient", c, "must be a finite number >= 0"))
             return base
         return DampingSpec(model="sqrt_stiffness", coefficient=float(c))
     r = d.get("ratios")
     if not isinstance(r, list) or not r or not all(
-            _real(z) and 0 <= z < 1 for z in r):
+            is_real(z) and 0 <= z < 1 for z in r):
         probs.append(("damping.ratios", r, "must be a non-empty list of numbers in [0, 1)"))
         return base
     return DampingSpec(model="ratios", ratios=tuple(float(z) for z in r))
 
 
 def load_multilink_config(path: str | Path) -> MultiLinkParameters:
-    """Read a multi-link TOML configuration (``[[link]]`` tables; module docstring)."""
-    p = Path(path)
-    try:
-        if p.is_dir():
-            raise ConfigError(f"cannot read config file {str(p)!r}: it is a directory")
-        if p.stat().st_size > MAX_CONFIG_BYTES:
-            raise ConfigError(f"config file {str(p)!r} is larger than {MAX_CONFIG_BYTES} bytes")
-        raw = p.read_bytes()
-    except OSError as exc:
-        raise ConfigError(f"cannot read config file {str(p)!r}: {exc.strerror or exc}") from None
-    try:
-        data = tomllib.loads(raw.decode("utf-8"))
-    except UnicodeDecodeError:
-        raise ConfigError(f"{p}: not a UTF-8 text file") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"{p}: invalid TOML: {exc}") from None
-    except RecursionError:
-        raise ConfigError(f"{p}: invalid TOML: nested too deeply") from None
-    return multilink_from_mapping(data)
+    """Read a multi-link TOML configuration (``[[link]]`` tables; module docstring); the
+    file is read as :func:`flexhinf.params.read_toml` reads a single-link one."""
+    return multilink_from_mapping(read_toml(path))

@@ -4,14 +4,13 @@ from __future__ import annotations
 
 import base64
 import html
+import io
 import json
-import os
-import tempfile
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from ..atomic import file_mode, write_atomic
+from ..atomic import write_atomic
 from ..experiments.base import ChapterResult, Claim, FigureOut, MediaOut
 from .symbols import html_text
 
@@ -83,12 +82,11 @@ def save_figures(result: ChapterResult, out_dir: Path) -> dict[str, bytes]:
         if f.figure is None:  # already saved
             continue
         for ext in ("png", "svg"):
-            fd, tmp = tempfile.mkstemp(dir=out_dir, suffix=f".{ext}")
-            os.close(fd)
-            f.figure.savefig(tmp, format=ext, dpi=110)
-            os.chmod(tmp, file_mode())
-            os.replace(tmp, out_dir / f"{f.name}.{ext}")
-        pngs[f.name] = (out_dir / f"{f.name}.png").read_bytes()
+            buf = io.BytesIO()
+            f.figure.savefig(buf, format=ext, dpi=110)
+            write_atomic(out_dir / f"{f.name}.{ext}", buf.getvalue())
+            if ext == "png":
+                pngs[f.name] = buf.getvalue()
         plt.close(f.figure)
         f.figure = None
     return pngs

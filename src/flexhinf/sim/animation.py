@@ -14,7 +14,6 @@ matplotlib).
 from __future__ import annotations
 
 import os
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -182,8 +181,7 @@ def animate(fr: ArmFrames, *, title: str = "", size: float = 4.5, dpi: int = 80)
 
 def write_gif(fr: ArmFrames, path: str | os.PathLike[str], *, fps: int = 12,
               title: str = "", size: float = 4.5, dpi: int = 80) -> AnimationResult:
-    """Write the animation as a GIF (atomically: a temporary file in the target folder,
-    then ``os.replace``).
+    """Write the animation as a GIF (atomically: :func:`flexhinf.atomic.atomic_path`).
 
     Raises
     ------
@@ -193,7 +191,7 @@ def write_gif(fr: ArmFrames, path: str | os.PathLike[str], *, fps: int = 12,
     import matplotlib.pyplot as plt
     from matplotlib.animation import PillowWriter
 
-    from ..atomic import file_mode
+    from ..atomic import atomic_path
 
     p = Path(path)
     if p.is_dir():
@@ -202,18 +200,9 @@ def write_gif(fr: ArmFrames, path: str | os.PathLike[str], *, fps: int = 12,
         raise OutputPathError(f"animation: the folder {p.parent} does not exist")
     fps = int(check_scalar("fps", fps, integer=True, low=1, high=60))
     anim = animate(fr, title=title, size=size, dpi=dpi)
-    fd, tmp = tempfile.mkstemp(dir=p.parent, prefix=f".{p.stem}.", suffix=".gif")
-    os.close(fd)
     try:
-        anim.save(tmp, writer=PillowWriter(fps=fps), dpi=dpi)
-        os.chmod(tmp, file_mode())
-        os.replace(tmp, p)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except OSError:
-            pass
-        raise
+        with atomic_path(p, mkdir=False, suffix=".gif") as tmp:
+            anim.save(tmp, writer=PillowWriter(fps=fps), dpi=dpi)
     finally:
         plt.close(anim._fig)
     return AnimationResult(path=p, frames=len(fr.t), bytes=p.stat().st_size, scale=fr.scale,

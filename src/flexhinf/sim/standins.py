@@ -1,7 +1,7 @@
 r"""Baseline controllers (LQR, LQR plus a cubic term) built with SciPy: a public reference.
 
 Public and documented (docs/sim.md, "Baseline controllers"): they are the controllers of the
-``flexhinf sweep`` task ``arm_step`` (:mod:`flexhinf.analysis.sweep_tasks`), the reference
+``flexhinf sweep`` task ``arm_step`` (:mod:`flexhinf.experiments.sweep_tasks`), the reference
 the benchmarks time (``bench/sim.py``) and the simplest way to close a loop on an arm without
 an H-infinity design.  They are *not* thesis designs: the Theorem 6.3 regulator and the
 power-series HJI regulators come from :mod:`flexhinf.linear` and :mod:`flexhinf.hji`.  They

@@ -11,28 +11,28 @@ r"""SQLite store of sweep runs: one row per run, keyed by a hash of its full inp
   that cannot be written (read-only file, a new file in a read-only folder, a directory)
   raises :class:`~flexhinf.exceptions.OutputPathError`; ``RunStore(path, readonly=True)``
   reads one without writing (``flexhinf sweep status`` / ``export``).
-* The CSV export is written to an exclusive temporary file with an unpredictable name in
-  the target folder (:func:`tempfile.mkstemp`) and moved into place with :func:`os.replace`:
+* The CSV export is written atomically (:func:`flexhinf.atomic.write_atomic`: an exclusive
+  temporary file with an unpredictable name in the target folder, then :func:`os.replace`):
   a symlink planted in the folder is never followed.
 """
 
 from __future__ import annotations
 
-import contextlib
 import csv
 import hashlib
+import io
 import json
 import os
 import sqlite3
-import tempfile
 import time
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from .._version import __version__
+from ..atomic import write_atomic
 from ..exceptions import DatabaseSchemaError, OutputPathError
+from ..provenance import versions
 
 SCHEMA_VERSION = 1
 
@@ -84,18 +84,6 @@ def run_key(task: str, params: Mapping[str, Any], task_version: str = "1", *,
     if sweep is not None:
         ident["sweep"] = str(sweep)
     return hashlib.sha256(canonical_json(ident).encode()).hexdigest()
-
-
-def versions() -> dict[str, str]:
-    """Versions recorded with every run."""
-    import platform
-
-    import numba
-    import numpy
-    import scipy
-
-    return {"flexhinf": __version__, "python": platform.python_version(),
-            "numpy": numpy.__version__, "scipy": scipy.__version__, "numba": numba.__version__}
 
 
 @dataclass(frozen=True)
@@ -311,34 +299,20 @@ class RunStore:
         folder = p.parent if str(p.parent) else Path(".")
         if not folder.is_dir():
             raise OutputPathError(f"--csv {p}: the folder {folder} does not exist")
+        buf = io.StringIO(newline="")
+        w = csv.writer(buf)
+        w.writerow(["key", "sweep", "task", "status", "message", "duration"]
+                   + [f"param.{k}" for k in pkeys] + [f"metric.{k}" for k in mkeys])
+        for r in rows:
+            w.writerow([r.key, r.sweep, r.task, r.status, r.message, f"{r.duration:.6g}"]
+                       + [_cell(r.params.get(k)) for k in pkeys]
+                       + [_cell(r.metrics.get(k)) for k in mkeys])
         try:
-            fd, tmp = tempfile.mkstemp(dir=folder, prefix=f".{p.name}.", suffix=".tmp")
+            write_atomic(p, buf.getvalue(), mkdir=False)
         except OSError as exc:
             raise OutputPathError(f"--csv {p}: cannot write in {folder} ({exc.strerror})"
                                   ) from None
-        try:
-            with os.fdopen(fd, "w", newline="") as fh:
-                w = csv.writer(fh)
-                w.writerow(["key", "sweep", "task", "status", "message", "duration"]
-                           + [f"param.{k}" for k in pkeys] + [f"metric.{k}" for k in mkeys])
-                for r in rows:
-                    w.writerow([r.key, r.sweep, r.task, r.status, r.message,
-                                f"{r.duration:.6g}"]
-                               + [_cell(r.params.get(k)) for k in pkeys]
-                               + [_cell(r.metrics.get(k)) for k in mkeys])
-            os.chmod(tmp, 0o644 & ~_umask())
-            os.replace(tmp, p)
-        except BaseException:
-            with contextlib.suppress(OSError):
-                os.unlink(tmp)
-            raise
         return len(rows)
-
-
-def _umask() -> int:
-    m = os.umask(0)
-    os.umask(m)
-    return m
 
 
 def _ro_uri(path: Path) -> str:

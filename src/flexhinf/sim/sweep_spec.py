@@ -24,11 +24,13 @@ TOML form (all tables but ``[sweep]`` optional)::
     [arm]                        # optional: the arm (tasks with an ``arm`` parameter)
     payload_mass = 0.06          # same sections / keys as ``flexhinf model --config``
 
-Tasks are *named*: the built-ins of :data:`TASKS` plus the entry points that installed
-packages declare in the group :data:`ENTRY_POINT_GROUP` (``flexhinf.sweep_tasks``).  A spec
-is data: a ``"module:function"`` reference imports a module and calls a function with the
-parameters, i.e. runs code, and is refused unless ``allow_code=True`` (``--allow-code`` on
-the command line); see ``docs/sim.md``.
+Tasks are *named*: those registered with :func:`register_tasks` (the built-ins of
+:data:`flexhinf.experiments.sweep_tasks.TASKS`, registered when that module is imported, as
+``flexhinf sweep`` does: this layer names no task of a higher one) plus the entry points
+that installed packages declare in the group :data:`ENTRY_POINT_GROUP`
+(``flexhinf.sweep_tasks``).  A spec is data: a ``"module:function"`` reference imports a
+module and calls a function with the parameters, i.e. runs code, and is refused unless
+``allow_code=True`` (``--allow-code`` on the command line); see ``docs/sim.md``.
 
 The arm of a task that declares an ``arm`` parameter (``max_step``, ``arm_step``) is given by
 ``[arm]`` / ``[damping]`` / ``[model]`` tables (the sections of a ``flexhinf model --config``
@@ -56,7 +58,7 @@ import itertools
 import json
 import math
 import tomllib
-from collections.abc import Callable, Iterator, Mapping
+from collections.abc import Callable, Iterable, Iterator, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -65,12 +67,9 @@ import numpy as np
 
 from ..exceptions import ConfigError, PhysicalParameterError, SweepSpecError
 
-#: built-in task names -> "module:function" (resolved lazily, so sim imports no higher layer)
-TASKS: dict[str, str] = {
-    "arm_step": "flexhinf.analysis.sweep_tasks:arm_step",
-    "sleep": "flexhinf.analysis.sweep_tasks:sleep_task",
-    "max_step": "flexhinf.experiments.steps:max_step_task",
-}
+#: task names -> "module:function" registered by the layers that own the tasks
+#: (:func:`register_tasks`; the built-ins: :data:`flexhinf.experiments.sweep_tasks.TASKS`)
+_REGISTERED: dict[str, str] = {}
 
 #: entry-point group in which installed packages declare more named tasks
 ENTRY_POINT_GROUP = "flexhinf.sweep_tasks"
@@ -155,10 +154,29 @@ def _draw(rng: np.random.Generator, name: str, dist: Mapping[str, Any]) -> Any:
     raise SweepSpecError(f"random.{name}: unknown distribution {kind!r}")
 
 
+def register_tasks(tasks: Mapping[str, str]) -> None:
+    """Register named tasks (name -> ``"module:function"``, imported only when used).
+
+    Called by the layer that owns the tasks (the built-ins: importing
+    ``flexhinf.experiments.sweep_tasks``); a name registered twice must name the same
+    function (:class:`SweepSpecError` otherwise).
+    """
+    for name, ref in tasks.items():
+        if not isinstance(name, str) or not isinstance(ref, str) or ":" not in ref:
+            raise SweepSpecError(f"register_tasks: expected name -> 'module:function' "
+                                 f"strings, got {name!r} -> {ref!r}")
+        if _REGISTERED.get(name, ref) != ref:
+            raise SweepSpecError(f"register_tasks: task {name!r} is already registered as "
+                                 f"{_REGISTERED[name]!r}, not {ref!r}")
+        _REGISTERED[name] = ref
+
+
 def registered_tasks() -> dict[str, str]:
-    """Named tasks: the built-ins of :data:`TASKS` and the entry points of the group
-    :data:`ENTRY_POINT_GROUP` declared by installed packages (a built-in name wins)."""
-    out = dict(TASKS)
+    """Named tasks: those registered with :func:`register_tasks` (the built-ins, once
+    ``flexhinf.experiments.sweep_tasks`` is imported) and the entry points of the group
+    :data:`ENTRY_POINT_GROUP` declared by installed packages (a registered name wins)."""
+    out = dict(_REGISTERED)
+    eps: Iterable[importlib.metadata.EntryPoint]
     try:
         eps = importlib.metadata.entry_points(group=ENTRY_POINT_GROUP)
     except Exception:  # a broken installed distribution must not break the built-ins
@@ -176,7 +194,7 @@ def resolve_task(task: str | Callable[..., Any], *, allow_code: bool = False
     only with ``allow_code=True`` (``--allow-code``), since a spec file is otherwise data.
     """
     if callable(task):
-        return task  # type: ignore[return-value]
+        return task
     if not isinstance(task, str):
         raise SweepSpecError(f"sweep.task: must be a task name (a string), got "
                              f"{type(task).__name__}")
@@ -192,7 +210,9 @@ def resolve_task(task: str | Callable[..., Any], *, allow_code: bool = False
             "unless you pass --allow-code (allow_code=True in Python); see docs/sim.md")
     else:
         raise SweepSpecError(f"sweep.task: unknown task {task!r}; registered tasks: "
-                             f"{sorted(tasks)}")
+                             f"{sorted(tasks)}" + ("" if tasks else
+                             " (the built-in tasks are registered by importing "
+                             "flexhinf.experiments.sweep_tasks, as `flexhinf sweep` does)"))
     mod, _, fn = ref.partition(":")
     try:
         f = getattr(importlib.import_module(mod), fn)

@@ -41,22 +41,24 @@ import sympy as sp
 from ..exceptions import ArgumentError
 from ..validation import check_scalar
 
-_X = sp.Symbol("x", real=True)
+#: the state symbol of every SymPy expression of this module
+X = sp.Symbol("x", real=True)
 
 
-def _exact(value: float) -> sp.Expr:
+def exact_rational(value: float) -> sp.Expr:
+    """``value`` as an exact SymPy rational (``sp.nsimplify(value, rational=True)``)."""
     return sp.nsimplify(value, rational=True)
 
 
 @functools.lru_cache(maxsize=256)
 def series_exact(gamma: float, weight: float, order: int) -> tuple[sp.Expr, sp.Expr]:
     """Exact (rational) Taylor polynomials of V_x and w* to degree ``order`` (SymPy)."""
-    g = _exact(gamma)
-    th = _exact(weight)
-    a = sp.atan(_X)
-    p = 2 * th * _X / sp.sqrt(1 - a**2 / g**2)
+    g = exact_rational(gamma)
+    th = exact_rational(weight)
+    a = sp.atan(X)
+    p = 2 * th * X / sp.sqrt(1 - a**2 / g**2)
     w = a * p / (2 * g**2)
-    return tuple(sp.expand(sp.series(e, _X, 0, order + 1).removeO())  # type: ignore[return-value]
+    return tuple(sp.expand(sp.series(e, X, 0, order + 1).removeO())
                  for e in (p, w))
 
 
@@ -64,7 +66,7 @@ def series_exact(gamma: float, weight: float, order: int) -> tuple[sp.Expr, sp.E
 def _series(gamma: float, weight: float, order: int) -> tuple[tuple[float, ...], ...]:
     out = []
     for ser in series_exact(gamma, weight, order):
-        poly = sp.Poly(ser, _X)
+        poly = sp.Poly(ser, X)
         coeffs = [0.0] * (order + 1)
         for (k,), c in poly.terms():
             coeffs[k] = float(c)

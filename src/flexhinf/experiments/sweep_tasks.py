@@ -1,4 +1,11 @@
-r"""Tasks runnable by ``flexhinf sweep`` (registered in :data:`flexhinf.sim.sweep_spec.TASKS`).
+r"""The built-in tasks of ``flexhinf sweep`` and their registry :data:`TASKS`.
+
+The sweep machinery (:mod:`flexhinf.sim.sweep_spec`, :mod:`flexhinf.sim.sweep`) knows no
+task by name: it sits below the layers the tasks use (``arm_step`` reads
+:mod:`flexhinf.analysis.metrics`, ``max_step`` is :func:`flexhinf.experiments.steps.max_step_task`).
+Importing this module registers :data:`TASKS` with
+:func:`flexhinf.sim.sweep_spec.register_tasks`; ``flexhinf sweep`` imports it, and so must a
+Python caller that names a built-in task in a spec (a callable can always be passed directly).
 
 A task is a module-level function ``task(params: dict) -> {"status", "metrics", "message"}``
 with a ``PARAMS`` attribute holding every parameter it accepts and its default; the sweep
@@ -12,12 +19,12 @@ import math
 import time
 from typing import Any
 
+from ..analysis.metrics import step_metrics
 from ..models.arm import ArmModel
 from ..sim import signals as S
 from ..sim import standins as SI
 from ..sim.closed_loop import ClosedLoop, ParametricPerturbation, simulate
-from ..sim.sweep_spec import arm_parameters
-from .metrics import step_metrics
+from ..sim.sweep_spec import arm_parameters, register_tasks
 
 
 @functools.lru_cache(maxsize=32)
@@ -41,6 +48,15 @@ def _controller(kind: str, order: int, modes: int, design_modes: int, beta: floa
     return SI.lqr_feedback(nominal, tip_weight=tip_weight)
 
 
+#: the parameters of :func:`arm_step` and their defaults (its ``PARAMS``)
+ARM_STEP_PARAMS: dict[str, Any] = {
+    "modes": 6, "design_modes": 1, "controller": "state", "order": 3, "beta": 0.01,
+    "tip_weight": 100.0, "amplitude": 1.0, "payload": None, "friction": True,
+    "perturbation": 0.0, "torque_limit": 0.0, "t_final": 10.0, "rtol": 1e-6, "atol": 1e-9,
+    "dt_out": 0.01, "state_bound": 1e3, "seed": 0, "arm": "",
+}
+
+
 def arm_step(params: dict[str, Any]) -> dict[str, Any]:
     """Step response of the nonlinear arm with a stand-in controller (see ``PARAMS``).
 
@@ -54,7 +70,7 @@ def arm_step(params: dict[str, Any]) -> dict[str, Any]:
     (default ``None``: the arm's own payload mass) overrides the payload mass of the
     simulated arm.
     """
-    p = dict(arm_step.PARAMS)
+    p = dict(ARM_STEP_PARAMS)
     p.update(params)
     arm_cfg = str(p["arm"])
     payload = None if p["payload"] is None else float(p["payload"])
@@ -82,12 +98,7 @@ def arm_step(params: dict[str, Any]) -> dict[str, Any]:
     return {"status": r.status, "metrics": metrics, "message": r.message}
 
 
-arm_step.PARAMS = {  # type: ignore[attr-defined]
-    "modes": 6, "design_modes": 1, "controller": "state", "order": 3, "beta": 0.01,
-    "tip_weight": 100.0, "amplitude": 1.0, "payload": None, "friction": True,
-    "perturbation": 0.0, "torque_limit": 0.0, "t_final": 10.0, "rtol": 1e-6, "atol": 1e-9,
-    "dt_out": 0.01, "state_bound": 1e3, "seed": 0, "arm": "",
-}
+arm_step.PARAMS = ARM_STEP_PARAMS  # type: ignore[attr-defined]
 
 
 def sleep_task(params: dict[str, Any]) -> dict[str, Any]:
@@ -99,3 +110,13 @@ def sleep_task(params: dict[str, Any]) -> dict[str, Any]:
 
 
 sleep_task.PARAMS = {"i": 0, "sleep": 0.0, "fail": False}  # type: ignore[attr-defined]
+
+
+#: built-in task names -> "module:function" (resolved lazily by the sweep machinery)
+TASKS: dict[str, str] = {
+    "arm_step": "flexhinf.experiments.sweep_tasks:arm_step",
+    "sleep": "flexhinf.experiments.sweep_tasks:sleep_task",
+    "max_step": "flexhinf.experiments.steps:max_step_task",
+}
+
+register_tasks(TASKS)
