@@ -58,3 +58,18 @@ def test_missing_claims_and_subset(cc, tmp_path):
 def test_unreadable_folder_exit_2(cc, tmp_path):
     a = _write(tmp_path / "a", A)
     assert cc.main([str(a), str(tmp_path / "missing")]) == 2
+
+
+def test_subset_skips_figure_links_of_chapters_not_run(cc, tmp_path):
+    a = tmp_path / "a"
+    a.mkdir()
+    claims = [{"id": "ch6.x", "chapter": "ch6", "figure": "figF.png", "holds": True},
+              {"id": "ch6.y", "chapter": "ch6", "figure": "fig6.png", "holds": True}]
+    (a / "claims.json").write_text(json.dumps({"claims": claims, "chapters": {
+        "ch6": {"figures": [{"name": "fig6"}]}, "freq": {"figures": [{"name": "figF"}]}}}))
+    b_claims = [dict(c, figure=None) for c in claims]
+    b = _write(tmp_path / "b", b_claims)
+    # figF is made by the freq chapter, which B did not run; fig6 by ch6, which it did
+    diff = cc.differences(cc.load_claims(a), cc.load_claims(b), subset=True,
+                          producers=cc.figure_chapters(a))
+    assert diff == ['ch6.y.figure: A = "fig6.png" | B = null']
