@@ -10,7 +10,7 @@ import numpy as np
 from . import maxstep as MS
 from . import steps
 from .base import ChapterResult, Claim, FigureOut, RunContext
-from .plotting import longest, mark_lower_bounds, reference_band, status_of
+from .plotting import longest, reference_band, status_of
 
 TWO_PI = MS.TWO_PI
 _resp = steps.response
@@ -414,7 +414,6 @@ def _panel_figure(name: str, title: str, runs: list[tuple[Any, str, str]], desig
 
 def _figures(ctx: RunContext, out: ChapterResult, cfgs: dict[str, dict[str, Any]],
              srch: steps.Searches) -> None:
-    import matplotlib.pyplot as plt
     tf = 20.0
     darm = steps.regulator(cfgs["o1"]).arm
     lin, nl = cfgs["o1"], cfgs["o3"]
@@ -512,22 +511,19 @@ def _figures(ctx: RunContext, out: ChapterResult, cfgs: dict[str, dict[str, Any]
         "Hub friction: designs without friction simulated with Coulomb friction (5.6.2), and "
         "designs that include the Coulomb sigmoid.", crit))
     # maximum stable steps by order
-    fig, ax = plt.subplots(figsize=(8, 4.5), constrained_layout=True)
-    xs = np.arange(len(ORDERS))
-    for off, suffix, lab in ((-0.2, "", "no torque limit"),
-                             (0.2, ".lim", f"{steps.REALISTIC_TORQUE:g} N m limit")):
-        vals = [srch.value(f"o{k}{suffix}") for k in ORDERS]
-        ax.bar(xs + off, np.nan_to_num(vals), width=0.38, label=lab)
-        mark_lower_bounds(ax, xs + off, vals, srch.cap)
-    ax.axhline(srch.cap, color="0.5", ls="-.", lw=0.8, label=f"scan limit {srch.cap:.3g} rad")
-    ax.axhline(3.6, color="k", ls=":", label="thesis: linear fails beyond 3.6 rad")
-    ax.axhline(TWO_PI, color="k", ls="--", label="2 pi")
-    ax.set(xticks=xs, xticklabels=[f"order {k}" for k in ORDERS], ylabel="largest stable step "
-           "(rad)", title=f"Ch. 5: largest stable step by controller order (scan limit "
-                          f"{cfgs['o1']['amp_max']:g} rad)")
-    ax.legend(fontsize=8)
-    out.figures.append(FigureOut(
-        "fig5_maxstep", fig, "Largest stable step amplitude of the Ch. 5 regulators, with and "
+    out.figures.append(MS.maxstep_figure(
+        "fig5_maxstep", "Largest stable step amplitude of the Ch. 5 regulators, with and "
         "without a torque limit (primary, additive disturbance reading); the printed 3.6 rad "
         "and the 2 pi of the thesis as lines; arrows: values at the scan limit (lower "
-        "bounds)."))
+        "bounds).", ORDERS,
+        [(lab, [srch.value(f"o{k}{suffix}") for k in ORDERS])
+         for suffix, lab in (("", "no torque limit"),
+                             (".lim", f"{steps.REALISTIC_TORQUE:g} N m limit"))],
+        cap=srch.cap, lines=[
+            (srch.cap, dict(color="0.5", ls="-.", lw=0.8,
+                            label=f"scan limit {srch.cap:.3g} rad")),
+            (3.6, dict(color="k", ls=":", label="thesis: linear fails beyond 3.6 rad")),
+            (TWO_PI, dict(color="k", ls="--", label="2 pi"))],
+        title=f"Ch. 5: largest stable step by controller order (scan limit "
+              f"{cfgs['o1']['amp_max']:g} rad)",
+        offsets=(-0.2, 0.2), width=0.38, figsize=(8, 4.5), legend=dict(fontsize=8)))

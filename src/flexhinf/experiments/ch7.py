@@ -14,7 +14,7 @@ from ..models.arm import ArmModel
 from . import maxstep as MS
 from . import steps
 from .base import ChapterResult, Claim, FigureOut, MediaOut, RunContext
-from .plotting import longest, mark_lower_bounds, reference_band, status_of
+from .plotting import longest, reference_band, status_of
 
 TWO_PI = MS.TWO_PI
 _f = steps.fmt_step
@@ -300,26 +300,22 @@ def _figure(name: str, title: str, runs: list[tuple[Any, str, str]], caption: st
 
 def _maxstep_figure(out: ChapterResult, ms: Any, amax: float) -> None:
     """Largest stable steps by order (the searches of ch7.max_step.*), 2 pi line."""
-    import matplotlib.pyplot as plt
-    fig, ax = plt.subplots(figsize=(8, 4.8), constrained_layout=True)
-    xs = np.arange(len(ORDERS))
-    for off, suffix, lab in ((-0.27, "", "no torque limit"),
-                             (0.0, ".lim", f"{steps.REALISTIC_TORQUE:g} N m limit"),
-                             (0.27, ".fd", "design with the Coulomb sigmoid")):
-        vals = [ms(f"o{k}{suffix}") if suffix != ".fd" or k in (1, 3) else math.nan
-                for k in ORDERS]
-        ax.bar(xs + off, np.nan_to_num(vals), width=0.26, label=lab)
-        mark_lower_bounds(ax, xs + off, vals, amax)
-    ax.axhline(TWO_PI, color="k", ls="--", label="2 pi (thesis: order 3 succeeds, linear fails)")
-    ax.axhline(amax, color="0.5", ls=":", label=f"scan limit {amax:.3g} rad")
-    ax.set(xticks=xs, xticklabels=[f"order {k}" for k in ORDERS],
-           ylabel="largest stable step (rad)",
-           title="Ch. 7: largest stable step of the hub by controller order")
-    ax.legend(fontsize=7, loc="upper left")
-    out.figures.append(FigureOut("fig7_maxstep", fig, "Largest stable step of the Ch. 7 "
-                                 "regulators (6-mode arm with friction) with and without a "
-                                 "torque limit and designed with the Coulomb sigmoid; the "
-                                 "thesis's 2 pi statement as a dashed line."))
+    out.figures.append(MS.maxstep_figure(
+        "fig7_maxstep", "Largest stable step of the Ch. 7 regulators (6-mode arm with "
+        "friction) with and without a torque limit and designed with the Coulomb sigmoid; the "
+        "thesis's 2 pi statement as a dashed line.", ORDERS,
+        [(lab, [ms(f"o{k}{suffix}") if suffix != ".fd" or k in (1, 3) else math.nan
+                for k in ORDERS])
+         for suffix, lab in (("", "no torque limit"),
+                             (".lim", f"{steps.REALISTIC_TORQUE:g} N m limit"),
+                             (".fd", "design with the Coulomb sigmoid"))],
+        cap=amax, lines=[
+            (TWO_PI, dict(color="k", ls="--",
+                          label="2 pi (thesis: order 3 succeeds, linear fails)")),
+            (amax, dict(color="0.5", ls=":", label=f"scan limit {amax:.3g} rad"))],
+        title="Ch. 7: largest stable step of the hub by controller order",
+        offsets=(-0.27, 0.0, 0.27), width=0.26, figsize=(8, 4.8),
+        legend=dict(fontsize=7, loc="upper left")))
 
 
 def _animations(ctx: RunContext, out: ChapterResult, cfgs: dict[str, dict[str, Any]]) -> None:

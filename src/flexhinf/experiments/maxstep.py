@@ -24,16 +24,20 @@ chapter's settings); the verdicts are computed here only.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from typing import Any, Protocol
 
+import numpy as np
+
 from . import steps
-from .base import Claim
+from .base import Claim, FigureOut
+from .plotting import mark_lower_bounds
 
 TWO_PI = 2 * math.pi
 
 __all__ = ["TWO_PI", "Bound", "Capped", "Step", "at_least", "below", "close", "less",
-           "law_differs_text", "odd_law_text", "order2_holds", "ratio_in", "region_ratio_holds",
-           "step_claim"]
+           "law_differs_text", "maxstep_figure", "odd_law_text", "order2_holds", "ratio_in",
+           "region_ratio_holds", "step_claim"]
 
 
 class Step(Protocol):
@@ -239,3 +243,26 @@ def order2_holds(o2: Step, lin: Step, law: tuple[bool, float, float] | None, *,
 def region_ratio_holds(o3: Step, lin: Step) -> bool | None:
     """Sec. 5.7 "almost twice": order-3 / linear step in [1.5, 2.5]."""
     return o3.ratio_in(lin, 1.5, 2.5)
+
+
+def maxstep_figure(name: str, caption: str, orders: Sequence[int],
+                   groups: Sequence[tuple[str, Sequence[float]]], *, cap: float,
+                   lines: Sequence[tuple[float, dict[str, Any]]], title: str,
+                   offsets: Sequence[float], width: float, figsize: tuple[float, float],
+                   legend: dict[str, Any]) -> FigureOut:
+    """Bars of the largest stable steps by controller order (one bar per group and order,
+    values at the scan limit ``cap`` marked as lower bounds), with horizontal ``lines``
+    (value, ``axhline`` keywords): the figure of the max-step claims (Figs. 5.6 / 7.5-7.6
+    statements)."""
+    import matplotlib.pyplot as plt
+    fig, ax = plt.subplots(figsize=figsize, constrained_layout=True)
+    xs = np.arange(len(orders))
+    for off, (lab, vals) in zip(offsets, groups):
+        ax.bar(xs + off, np.nan_to_num(vals), width=width, label=lab)
+        mark_lower_bounds(ax, xs + off, list(vals), cap)
+    for y, kw in lines:
+        ax.axhline(y, **kw)
+    ax.set(xticks=xs, xticklabels=[f"order {k}" for k in orders],
+           ylabel="largest stable step (rad)", title=title)
+    ax.legend(**legend)
+    return FigureOut(name, fig, caption)
