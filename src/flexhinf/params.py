@@ -34,7 +34,7 @@ import math
 import sys
 import tomllib
 import warnings
-from collections.abc import Mapping
+from collections.abc import Iterable, Mapping
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import Any, Literal
@@ -327,8 +327,8 @@ def kind_allowed(kind: object) -> str:
     return "must be one of " + ", ".join(repr(k) for k in MODEL_KINDS) + hint
 
 
-def _did_you_mean(key: str, options: object) -> str:
-    m = difflib.get_close_matches(key, list(options), n=1, cutoff=0.6)  # type: ignore[arg-type]
+def _did_you_mean(key: str, options: Iterable[str]) -> str:
+    m = difflib.get_close_matches(key, list(options), n=1, cutoff=0.6)
     return f" (did you mean {m[0]!r}?)" if m else ""
 
 
@@ -456,7 +456,7 @@ def _prefix(problems: list[tuple[str, object, str]]) -> list[tuple[str, object, 
 
 
 def _build(base: ArmParameters, values: dict[str, Any], damping: DampingSpec,
-           modes: int, kind: str) -> ArmParameters:
+           modes: int, kind: ModelKind) -> ArmParameters:
     with warnings.catch_warnings():
         # consistency of rho / J0 was handled (and warned about) by from_mapping
         warnings.simplefilter("ignore", ParameterConsistencyWarning)

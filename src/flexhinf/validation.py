@@ -10,9 +10,10 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from typing import Literal
+from typing import Literal, overload
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from .exceptions import (
     ArgumentError,
@@ -28,7 +29,7 @@ def _shape_str(shape: tuple[int, ...]) -> str:
     return "(" + ", ".join(str(s) for s in shape) + ")"
 
 
-def as_float_array(name: str, value: object) -> np.ndarray:
+def as_float_array(name: str, value: object) -> NDArray[np.float64]:
     """Convert ``value`` to a float64 array or raise a specific error.
 
     Complex input is *not* cast silently (NumPy would drop the imaginary part with only a
@@ -86,7 +87,7 @@ def as_float_array(name: str, value: object) -> np.ndarray:
 
 def check_matrix(
     name: str,
-    value: object,
+    value: ArrayLike,
     *,
     shape: Sequence[int | None] | None = None,
     ndim: int | None = 2,
@@ -95,7 +96,7 @@ def check_matrix(
     definite: Definiteness | None = None,
     finite: bool = True,
     rtol: float = 1e-10,
-) -> np.ndarray:
+) -> NDArray[np.float64]:
     """Validate an array argument and return it as a float64 ndarray.
 
     Parameters
@@ -172,6 +173,18 @@ def check_matrix(
     return arr
 
 
+@overload
+def check_scalar(name: str, value: object, *, positive: bool = ..., nonnegative: bool = ...,
+                 integer: Literal[True], low: float | None = ..., high: float | None = ...,
+                 allow_inf: bool = ...) -> int: ...
+
+
+@overload
+def check_scalar(name: str, value: object, *, positive: bool = ..., nonnegative: bool = ...,
+                 integer: Literal[False] = ..., low: float | None = ..., high: float | None = ...,
+                 allow_inf: bool = ...) -> float: ...
+
+
 def check_scalar(
     name: str,
     value: object,
@@ -183,7 +196,11 @@ def check_scalar(
     high: float | None = None,
     allow_inf: bool = False,
 ) -> float:
-    """Validate a real scalar (``bool`` is rejected) and return it as float (or int)."""
+    """Validate a real scalar (``bool`` is rejected) and return it as float (int if
+    ``integer``).
+
+    ``value`` is typed ``object``: this is the runtime type check itself (a non-number raises
+    :class:`ArgumentTypeError` naming it)."""
     if isinstance(value, bool) or not isinstance(value, int | float | np.integer | np.floating):
         raise ArgumentTypeError(f"{name}: expected a real number, got {type(value).__name__}")
     v = float(value)
@@ -202,13 +219,13 @@ def check_scalar(
     return int(v) if integer else v
 
 
-def check_square(name: str, value: object) -> np.ndarray:
+def check_square(name: str, value: ArrayLike) -> NDArray[np.float64]:
     """A finite square float matrix (the message names the matrix and its shape)."""
     return check_matrix(name, value, square=True)
 
 
-def check_rows(name: str, value: object, n: int, ref: str, *, cols: int | None = None,
-               allow_1d: bool = False) -> np.ndarray:
+def check_rows(name: str, value: ArrayLike, n: int, ref: str, *, cols: int | None = None,
+               allow_1d: bool = False) -> NDArray[np.float64]:
     """A finite 2-D matrix with ``n`` rows (and ``cols`` columns if given), e.g. the input
     matrix B of an n-state system whose A is named ``ref``.
 
@@ -231,7 +248,7 @@ def check_rows(name: str, value: object, n: int, ref: str, *, cols: int | None =
     return arr
 
 
-def check_cols(name: str, value: object, n: int, ref: str) -> np.ndarray:
+def check_cols(name: str, value: ArrayLike, n: int, ref: str) -> NDArray[np.float64]:
     """A finite 2-D matrix with ``n`` columns (an output matrix C of an n-state system whose
     A is named ``ref``); the message names both matrices and both shapes."""
     arr = check_matrix(name, value, ndim=2)
@@ -242,8 +259,8 @@ def check_cols(name: str, value: object, n: int, ref: str) -> np.ndarray:
 
 
 def check_system(
-    a: object, b: object, *, names: tuple[str, str] = ("A", "B")
-) -> tuple[np.ndarray, np.ndarray]:
+    a: ArrayLike, b: ArrayLike, *, names: tuple[str, str] = ("A", "B")
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Validate a pair (A, B): A square n x n, B n x m; returns float arrays."""
     na, nb = names
     A = check_matrix(na, a, square=True)
