@@ -66,7 +66,7 @@ def load_appendix_d() -> AppendixD:
     for key, name in (("controller_proposed", "proposed"), ("controller_standard", "standard")):
         c = d[key]
         ctrls[name] = controller_from_matrices(c["A_c"], c["B_c"], c["C_c"], c["D_c"])
-    return AppendixD(split, A, B, dA, ctrls, d["source"])
+    return AppendixD(split=split, A=A, B=B, Delta_A=dA, controllers=ctrls, source=d["source"])
 
 
 @dataclass(frozen=True)
@@ -123,7 +123,9 @@ def evaluate_controller(name: str, A: np.ndarray, B: np.ndarray, dA: np.ndarray,
         dc = math.nan
         ratios = {float(w): math.nan for w in sine_frequencies}
     del q
-    return ControllerEvaluation(name, a0, bool(stable), ks, bool(a117 < 0), a117, dc, ratios)
+    return ControllerEvaluation(name=name, nominal_abscissa=a0, nominal_stable=bool(stable),
+                                kstar=ks, stable_at_1_17=bool(a117 < 0), abscissa_at_1_17=a117,
+                                step_dc_gain=dc, sine_error_ratio=ratios)
 
 
 def evaluate_printed(data: AppendixD | None = None, *, k_max: float = 10.0) -> dict:
@@ -137,6 +139,10 @@ def evaluate_printed(data: AppendixD | None = None, *, k_max: float = 10.0) -> d
     s = d.split
     un = unmodeled_norms(s.A_v, s.B_v, s.C_v, block_tol=1e-3, first_index=4)
     nr = hinf_norm(s.A_v, s.B_v, s.C_v)
+    controllers: dict[str, object] = {}
+    for name, ctrl in d.controllers.items():
+        ev = evaluate_controller(name, d.A, d.B, d.Delta_A, ctrl, d.n_x, k_max=k_max)
+        controllers[name] = ev.to_dict()
     out = {
         "source": d.source,
         "open_loop_abscissa": _abscissa(d.A),
@@ -147,9 +153,6 @@ def evaluate_printed(data: AppendixD | None = None, *, k_max: float = 10.0) -> d
             "two_sigma1_squared": un.two_sigma1_squared,
             "blocks": [b.__dict__ for b in un.blocks],
         },
-        "controllers": {},
+        "controllers": controllers,
     }
-    for name, ctrl in d.controllers.items():
-        ev = evaluate_controller(name, d.A, d.B, d.Delta_A, ctrl, d.n_x, k_max=k_max)
-        out["controllers"][name] = ev.to_dict()
     return out

@@ -22,6 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import scipy.linalg as sla
+from numpy.typing import ArrayLike, NDArray
 
 from ..exceptions import NotHurwitzError
 from .checks import cols_match, rows_match, square
@@ -48,7 +49,8 @@ class BalancedRealization:
     gramian_residual: float
 
 
-def _validate(A, B, C):
+def _validate(A: ArrayLike, B: ArrayLike, C: ArrayLike) \
+        -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
     A = square("A", A)
     n = A.shape[0]
     B = rows_match("B", B, n, "A")
@@ -69,7 +71,8 @@ def _psd_factor(W: np.ndarray) -> np.ndarray:
     return U * np.sqrt(ev)
 
 
-def gramians(A: object, B: object = None, C: object = None) -> tuple[np.ndarray, np.ndarray]:
+def gramians(A: ArrayLike, B: ArrayLike | None = None,
+             C: ArrayLike | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Controllability and observability Gramians ``(W_c, W_o)`` of (6.14).
 
     ``A`` may be a ``control.StateSpace`` with D = 0 (then omit ``B``, ``C``).
@@ -80,7 +83,8 @@ def gramians(A: object, B: object = None, C: object = None) -> tuple[np.ndarray,
     return 0.5 * (Wc + Wc.T), 0.5 * (Wo + Wo.T)
 
 
-def hankel_singular_values(A: object, B: object = None, C: object = None) -> np.ndarray:
+def hankel_singular_values(A: ArrayLike, B: ArrayLike | None = None,
+                           C: ArrayLike | None = None) -> np.ndarray:
     """Hankel singular values ``sqrt(lambda(W_c W_o))`` in decreasing order.
 
     ``A`` may be a ``control.StateSpace`` with D = 0 (then omit ``B``, ``C``).
@@ -90,7 +94,8 @@ def hankel_singular_values(A: object, B: object = None, C: object = None) -> np.
     return np.linalg.svd(Lo.T @ Lc, compute_uv=False)
 
 
-def balanced_realization(A: object, B: object = None, C: object = None) -> BalancedRealization:
+def balanced_realization(A: ArrayLike, B: ArrayLike | None = None,
+                         C: ArrayLike | None = None) -> BalancedRealization:
     """Balanced realisation by the square-root method (6.3.1).
 
     ``A`` may be a ``control.StateSpace`` with D = 0 (then omit ``B``, ``C``).
@@ -115,4 +120,4 @@ def balanced_realization(A: object, B: object = None, C: object = None) -> Balan
     Wob = sla.solve_continuous_lyapunov(Ab.T, -Cb.T @ Cb)
     D = np.diag(s)
     res = max(float(np.max(np.abs(Wcb - D))), float(np.max(np.abs(Wob - D)))) / float(s[0])
-    return BalancedRealization(Ab, Bb, Cb, T, Ti, s, res)
+    return BalancedRealization(A=Ab, B=Bb, C=Cb, T=T, T_inv=Ti, hsv=s, gramian_residual=res)

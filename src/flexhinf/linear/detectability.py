@@ -19,6 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import scipy.linalg as sla
+from numpy.typing import ArrayLike, NDArray
 
 from ..exceptions import ShapeError
 from .checks import cols_match, rows_match, square
@@ -53,7 +54,9 @@ class DetectabilityResult:
     message: str
 
 
-def _validate(F, G, J, names: tuple[str, str, str] = ("F", "G", "J")):
+def _validate(F: ArrayLike, G: ArrayLike, J: ArrayLike,
+              names: tuple[str, str, str] = ("F", "G", "J")) \
+        -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
     """Square F, G with as many rows and J with as many columns (names in messages)."""
     F = square(names[0], F)
     n = F.shape[0]
@@ -80,7 +83,7 @@ def _square_zeros(F, G, J) -> np.ndarray:
     return ev[np.abs(ev) < 1e12]
 
 
-def invariant_zeros(F: object, G: object, J: object) -> np.ndarray:
+def invariant_zeros(F: ArrayLike, G: ArrayLike, J: ArrayLike) -> np.ndarray:
     """Invariant zeros of ``[F, G, J, 0]`` (square or tall systems)."""
     F, G, J = _validate(F, G, J)
     m, p = G.shape[1], J.shape[0]
@@ -100,7 +103,7 @@ def invariant_zeros(F: object, G: object, J: object) -> np.ndarray:
     return np.array(out, dtype=complex)
 
 
-def zero_state_detectability(F: object, G: object, J: object, *,
+def zero_state_detectability(F: ArrayLike, G: ArrayLike, J: ArrayLike, *,
                              tol: float = 1e-8) -> DetectabilityResult:
     """Rank test (5.7) over all real omega, reporting the offending frequency.
 
@@ -122,9 +125,10 @@ def zero_state_detectability(F: object, G: object, J: object, *,
         raise ShapeError(f"J: (5.7) requires at least as many outputs ({J.shape[0]}) as "
                          f"inputs ({m})")
     if n + m > 0 and _normal_rank_deficient(F, G, J, tol):
-        return DetectabilityResult(False, 0.0, np.zeros(0, dtype=complex), 0.0,
-                                   "the Rosenbrock pencil is rank deficient for every s "
-                                   "(normal rank < n + m): (5.7) fails at every omega")
+        return DetectabilityResult(detectable=False, offending_frequency=0.0,
+                                   zeros=np.zeros(0, dtype=complex), min_sigma_on_axis=0.0,
+                                   message="the Rosenbrock pencil is rank deficient for every "
+                                           "s (normal rank < n + m): (5.7) fails at every omega")
     zeros = invariant_zeros(F, G, J)
     sig0 = _pencil_sigma(F, G, J, 0.0)
     cands = [z for z in zeros if abs(z.real) <= tol * max(1.0, abs(z))]
@@ -133,15 +137,20 @@ def zero_state_detectability(F: object, G: object, J: object, *,
     if cands:
         z = min(cands, key=lambda c: abs(c.imag))
         w = abs(float(z.imag))
-        return DetectabilityResult(False, w, zeros, msig,
-                                   f"rank condition (5.7) fails at omega = {w:.6g} rad/s "
-                                   f"(invariant zero {complex(z):.6g} on the imaginary axis)")
+        return DetectabilityResult(detectable=False, offending_frequency=w, zeros=zeros,
+                                   min_sigma_on_axis=msig,
+                                   message=f"rank condition (5.7) fails at omega = {w:.6g} "
+                                           f"rad/s (invariant zero {complex(z):.6g} on the "
+                                           f"imaginary axis)")
     if sig0 <= tol:
-        return DetectabilityResult(False, 0.0, zeros, msig,
-                                   "rank condition (5.7) fails at omega = 0")
-    return DetectabilityResult(True, None, zeros, msig,
-                               f"rank condition (5.7) holds for all real omega ({zeros.size} "
-                               f"invariant zeros, none on the imaginary axis)")
+        return DetectabilityResult(detectable=False, offending_frequency=0.0, zeros=zeros,
+                                   min_sigma_on_axis=msig,
+                                   message="rank condition (5.7) fails at omega = 0")
+    return DetectabilityResult(detectable=True, offending_frequency=None, zeros=zeros,
+                               min_sigma_on_axis=msig,
+                               message=f"rank condition (5.7) holds for all real omega "
+                                       f"({zeros.size} invariant zeros, none on the imaginary "
+                                       f"axis)")
 
 
 def _normal_rank_deficient(F, G, J, tol) -> bool:
@@ -150,7 +159,7 @@ def _normal_rank_deficient(F, G, J, tol) -> bool:
     return _pencil_sigma(F, G, J, s) <= tol
 
 
-def imaginary_axis_modes(A: object, B: object, C: object, *, tol: float = 1e-8) \
+def imaginary_axis_modes(A: ArrayLike, B: ArrayLike, C: ArrayLike, *, tol: float = 1e-8) \
         -> list[tuple[str, complex]]:
     """Uncontrollable (from B) / unobservable (from C) eigenvalues of A on the imaginary axis.
 

@@ -22,6 +22,7 @@ controller is :func:`~flexhinf.linear.output_feedback.hinf_output_feedback` at
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -65,7 +66,8 @@ class MeasuredRegulator:
     settings: dict
 
 
-def measured_regulator(design_arm: ArmModel, sensors: object, *, weight: float = 5.0,
+def measured_regulator(design_arm: ArmModel, sensors: Sequence[object] | SensorSet, *,
+                       weight: float = 5.0,
                        xi_weight: float | None = None, control_weight: float = 1.0,
                        disturbance_weight: float = 1.0, xi_noise: float = 1e-3,
                        gamma_factor: float = 2.0) -> MeasuredRegulator:
@@ -98,7 +100,7 @@ def measured_regulator(design_arm: ArmModel, sensors: object, *, weight: float =
     """
     if not isinstance(design_arm, ArmModel):
         raise ArgumentError(f"design_arm: expected an ArmModel, got {type(design_arm).__name__}")
-    ss = sensor_set(sensors)  # type: ignore[arg-type]
+    ss = sensor_set(sensors)
     if "tip_position" not in ss.names:
         raise ArgumentError(f"sensors: the regulated output tip_position must be measured "
                             f"(got {', '.join(ss.names)})")
@@ -171,4 +173,5 @@ def measured_regulator(design_arm: ArmModel, sensors: object, *, weight: float =
     settings = dict(weight=rho, xi_weight=rho_xi, control_weight=ru,
                     disturbance_weight=wd, xi_noise=sxi, gamma_factor=gf,
                     noise=ss.noise.tolist(), sensors=list(ss.labels))
-    return MeasuredRegulator(Ac, Bc, Cc, Dc, e_ref, ss, syn, design_arm, settings)
+    return MeasuredRegulator(A=Ac, B=Bc, C=Cc, D=Dc, e_ref=e_ref, sensors=ss, synthesis=syn,
+                             design_arm=design_arm, settings=settings)

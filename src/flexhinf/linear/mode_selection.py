@@ -35,6 +35,7 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..exceptions import ArgumentError, InfeasibleGammaError
 from ..models.modal import ModalModel, PlantSplit
@@ -131,7 +132,7 @@ def _step5(F, G, K, J, gamma_v: float) -> float:
         return math.nan
 
 
-def split_state_space(A: object, B: object, i: int) -> PlantSplit:
+def split_state_space(A: ArrayLike, B: ArrayLike, i: int) -> PlantSplit:
     """Plant / unmodeled split (6.8)-(6.12) of a full modal system at first unmodeled mode i.
 
     ``A`` (n x n, n = 2 (m + 1)) and ``B`` (n x 1) in the coordinates (6.7): the first two
@@ -189,7 +190,7 @@ def select_modes(model: ModalModel, *, frequencies: Sequence[float] = (0.0,),
                    block_tol=1e-6)
 
 
-def select_modes_state_space(A: object, B: object, *, frequencies: Sequence[float] = (0.0,),
+def select_modes_state_space(A: ArrayLike, B: ArrayLike, *, frequencies: Sequence[float] = (0.0,),
                              output_weight: float = 1.0, rtol: float = 1e-3,
                              block_tol: float = 1e-3) -> ModeSelectionResult:
     """:func:`select_modes` on full modal matrices (e.g. the printed App. D system, whose
@@ -239,7 +240,10 @@ def _select(split_of: Callable[[int], PlantSplit], m: int, *, frequencies: Seque
             me = solve_hinf_riccati(s.A_x, s.B_x, np.zeros((s.n_x, 0)), J, math.inf).min_eig_P
             me_th = me_sg = me
             f_th = f_sg = f_li = f_ex = True
-        row = ModeSelectionRow(i, i - 1, gvb, gve, cn, go_th, go, f_th, f_sg, me_th, me_sg,
+        row = ModeSelectionRow(i=i, plant_modes=i - 1, gamma_v_bound=gvb, gamma_v_exact=gve,
+                               norm_C_v=cn, gamma_opt_thesis=go_th, gamma_opt_small_gain=go,
+                               feasible_thesis=f_th, feasible_small_gain=f_sg,
+                               min_eig_P_thesis=me_th, min_eig_P_small_gain=me_sg,
                                gamma_v_literal=gvl, feasible_literal=f_li,
                                feasible_exact=f_ex)
         rows.append(row)
@@ -251,5 +255,6 @@ def _select(split_of: Callable[[int], PlantSplit], m: int, *, frequencies: Seque
     i_th, i_sg = i_min["general"], i_min["small_gain"]
     msg = (f"{m}-mode arm, z = [{rho:g} y; u]: i_min (plant modes) by reading: " + ", ".join(
         f"{r} {v} ({None if v is None else v - 1})" for r, v in i_min.items()))
-    return ModeSelectionResult(tuple(rows), i_th, i_sg, m, im.frequencies, rho, msg,
+    return ModeSelectionResult(rows=tuple(rows), i_min_thesis=i_th, i_min_small_gain=i_sg, modes=m,
+                               frequencies=im.frequencies, output_weight=rho, message=msg,
                                i_min=i_min)

@@ -207,7 +207,8 @@ def select_modes_per_link(model: MultiLinkModel, theta: ArrayLike | None = None,
             me, rr, ok = float(ric.min_eig_P), float(ric.residual), True
         except InfeasibleGammaError:
             me, rr, ok = math.nan, math.nan, False
-        rows.append(MultiLinkModeRow(tuple(int(v) for v in k), tuple(gv), ok, me, rr))
+        rows.append(MultiLinkModeRow(plant_modes=tuple(int(v) for v in k), gamma_v=tuple(gv),
+                                     feasible=ok, min_eig_P=me, riccati_residual=rr))
     passing = [r.plant_modes for r in rows if r.feasible]
     minimal = tuple(p for p in passing
                     if not any(q != p and all(a <= b for a, b in zip(q, p, strict=True))

@@ -28,9 +28,11 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Literal
 
 import numpy as np
 import scipy.linalg as sla
+from numpy.typing import ArrayLike, NDArray
 from scipy.optimize import minimize_scalar
 
 from ..exceptions import NonFiniteError, NotHurwitzError, ShapeError
@@ -40,6 +42,11 @@ from .statespace import unpack
 
 __all__ = ["FrequencyResponse", "NormResult", "frequency_response", "hinf_norm", "sweep_norm"]
 
+
+#: status of a :class:`NormResult` (a norm that cannot be computed raises instead)
+NormStatus = Literal["ok"]
+#: the algorithm behind a :class:`NormResult`
+NormMethod = Literal["static", "zero", "Bruinsma-Steinbuch Hamiltonian iteration + peak polish"]
 
 @dataclass(frozen=True)
 class NormResult:
@@ -70,8 +77,8 @@ class NormResult:
     upper: float
     iterations: int
     rtol: float
-    method: str
-    status: str
+    method: NormMethod
+    status: NormStatus
     message: str
 
 
@@ -127,7 +134,9 @@ class FrequencyResponse:
         return np.array([self.sigma_max(w) for w in omegas])
 
 
-def _validate(A, B, C, D):
+def _validate(A: ArrayLike, B: ArrayLike, C: ArrayLike, D: ArrayLike | None) \
+        -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64],
+                 NDArray[np.float64]]:
     A = square("A", A)
     n = A.shape[0]
     B = rows_match("B", B, n, "A")
@@ -142,8 +151,8 @@ def _validate(A, B, C, D):
     return A, B, C, D
 
 
-def frequency_response(A: object, B: object = None, C: object = None,
-                       D: object | None = None) -> FrequencyResponse:
+def frequency_response(A: ArrayLike, B: ArrayLike | None = None, C: ArrayLike | None = None,
+                       D: ArrayLike | None = None) -> FrequencyResponse:
     """A :class:`FrequencyResponse` evaluator of ``C (j omega I - A)^{-1} B + D``.
 
     ``A`` may be a ``control.StateSpace`` (then omit ``B``, ``C``, ``D``).
@@ -201,7 +210,8 @@ def _polish_at(fr: FrequencyResponse, w0: float, crossings: np.ndarray) -> tuple
     return _maximise(fr, lo, hi, w0)
 
 
-def hinf_norm(A: object, B: object = None, C: object = None, D: object | None = None, *,
+def hinf_norm(A: ArrayLike, B: ArrayLike | None = None, C: ArrayLike | None = None,
+              D: ArrayLike | None = None, *,
               rtol: float = 1e-9, require_stable: bool = True,
               imag_tol: float = 1e-8, max_iter: int = 60) -> NormResult:
     """H-infinity norm and peak frequency of ``(A, B, C, D)``.
@@ -267,7 +277,8 @@ def hinf_norm(A: object, B: object = None, C: object = None, D: object | None = 
     msg = (f"||G||_inf = {norm:.10g} at {peak:.6g} rad/s ({r.iterations} Hamiltonian "
            f"eigenproblems; certified <= {upper:.10g})" if r.method.startswith("Bruinsma")
            else r.message)
-    return NormResult(norm, peak, upper, r.iterations, rtol, r.method, r.status, msg + note)
+    return NormResult(norm=norm, peak_frequency=peak, upper=upper, iterations=r.iterations,
+                      rtol=rtol, method=r.method, status=r.status, message=msg + note)
 
 
 #: entries outside [1 / _SCALE_LIMIT, _SCALE_LIMIT] in magnitude trigger exact rescaling
@@ -302,7 +313,8 @@ def _hinf_norm(A: np.ndarray, B: np.ndarray, C: np.ndarray, D: np.ndarray, *, rt
     fr = FrequencyResponse(A, B, C, D)
     dnorm = float(np.linalg.norm(D, 2)) if D.size else 0.0
     if n == 0 or B.shape[1] == 0 or C.shape[0] == 0:
-        return NormResult(dnorm, math.inf, dnorm, 0, rtol, "static", "ok", "static system")
+        return NormResult(norm=dnorm, peak_frequency=math.inf, upper=dnorm, iterations=0,
+                          rtol=rtol, method="static", status="ok", message="static system")
     lam = fr.lam
     amax = max(1.0, float(np.max(np.abs(lam))))
     worst = lam[np.argmax(lam.real)]
@@ -323,7 +335,8 @@ def _hinf_norm(A: np.ndarray, B: np.ndarray, C: np.ndarray, D: np.ndarray, *, rt
     if dnorm > glb:
         glb, wpk = dnorm, math.inf
     if glb == 0.0:
-        return NormResult(0.0, 0.0, 0.0, 0, rtol, "zero", "ok", "G = 0")
+        return NormResult(norm=0.0, peak_frequency=0.0, upper=0.0, iterations=0, rtol=rtol,
+                          method="zero", status="ok", message="G = 0")
     # polish the best few candidates first: with an accurate lower bound a single
     # Hamiltonian eigenproblem usually certifies the result
     if math.isfinite(wpk):
@@ -349,13 +362,14 @@ def _hinf_norm(A: np.ndarray, B: np.ndarray, C: np.ndarray, D: np.ndarray, *, rt
         if g2 > glb:
             glb, wpk = g2, w2
     upper = (1.0 + 2.0 * rtol) * glb
-    return NormResult(glb, wpk, upper, its, rtol,
-                      "Bruinsma-Steinbuch Hamiltonian iteration + peak polish", "ok",
-                      f"||G||_inf = {glb:.10g} at {wpk:.6g} rad/s ({its} Hamiltonian "
+    return NormResult(norm=glb, peak_frequency=wpk, upper=upper, iterations=its, rtol=rtol,
+                      method="Bruinsma-Steinbuch Hamiltonian iteration + peak polish", status="ok",
+                      message=f"||G||_inf = {glb:.10g} at {wpk:.6g} rad/s ({its} Hamiltonian "
                       f"eigenproblems; certified <= {upper:.10g})")
 
 
-def sweep_norm(A: object, B: object = None, C: object = None, D: object | None = None, *,
+def sweep_norm(A: ArrayLike, B: ArrayLike | None = None, C: ArrayLike | None = None,
+               D: ArrayLike | None = None, *,
                omegas: np.ndarray | None = None, points: int = 20001) -> tuple[float, float]:
     """Peak of ``sigma_max(G(j omega))`` over a dense logarithmic grid (a cross-check).
 

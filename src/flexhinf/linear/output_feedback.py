@@ -51,11 +51,13 @@ its own controller achieves, see ``docs/output-feedback.md``.)
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from typing import Literal
+from typing import TYPE_CHECKING, Literal, TypeAlias, Union
 
 import numpy as np
 import scipy.linalg as sla
+from numpy.typing import ArrayLike
 
 from ..exceptions import (
     ArgumentError,
@@ -69,10 +71,19 @@ from ..validation import check_matrix, check_scalar
 from .checks import check_no_imaginary_unobservable, check_stabilizable
 from .norms import hinf_norm
 
+if TYPE_CHECKING:
+    import control
+
 __all__ = ["GeneralizedPlant", "OutputFeedbackResult", "hinf_output_feedback",
            "lower_lft", "output_feedback_gamma"]
 
 Status = Literal["ok"]
+
+#: what the synthesis functions take as the generalized plant (see :func:`_as_plant`): a
+#: :class:`GeneralizedPlant`, ``(A, B, C[, D])``, a mapping with keys A, B, C[, D], or a
+#: ``control.StateSpace`` (untyped: ``Any`` to the checker)
+PlantLike: TypeAlias = Union[  # noqa: UP007 (string members: a runtime | would fail)
+    "GeneralizedPlant", Mapping[str, ArrayLike], Sequence[ArrayLike], "control.StateSpace"]
 
 
 @dataclass(frozen=True)
@@ -94,7 +105,7 @@ class GeneralizedPlant:
     D22: np.ndarray
 
     @classmethod
-    def from_matrices(cls, A: object, B: object, C: object, D: object | None, *,
+    def from_matrices(cls, A: ArrayLike, B: ArrayLike, C: ArrayLike, D: ArrayLike | None, *,
                       nmeas: int, ncon: int) -> GeneralizedPlant:
         """Partition ``(A, B, C, D)`` with the last ``ncon`` inputs and ``nmeas`` outputs."""
         A_ = check_matrix("A", A, square=True)
@@ -208,8 +219,8 @@ def _as_plant(plant: object, nmeas: int, ncon: int) -> GeneralizedPlant:
         if getattr(plant, "dt", 0) not in (0, None):
             raise ArgumentError("plant: a discrete-time system was given; only continuous-time "
                                 "plants are supported")
-        return GeneralizedPlant.from_matrices(plant.A, plant.B, plant.C, plant.D,  # type: ignore[attr-defined]
-                                              nmeas=nmeas, ncon=ncon)
+        A, B, C, D = (getattr(plant, k) for k in "ABCD")
+        return GeneralizedPlant.from_matrices(A, B, C, D, nmeas=nmeas, ncon=ncon)
     raise ArgumentError(f"plant: expected (A, B, C, D), a mapping with keys A, B, C, D, or a "
                         f"control.StateSpace, got {type(plant).__name__}")
 
@@ -334,7 +345,7 @@ def _care(A, B, Q, R, S_) -> tuple[np.ndarray, float] | None:
     if rel > 1e-8:
         return None
     Acl = A - B @ K
-    if np.max(np.linalg.eigvals(Acl).real) >= -1e-12 * max(1.0, np.linalg.norm(A)):
+    if np.max(np.linalg.eigvals(Acl).real) >= -1e-12 * max(1.0, float(np.linalg.norm(A))):
         return None
     return X, rel
 
@@ -374,7 +385,8 @@ def _solve(S: GeneralizedPlant, gamma: float) -> tuple[_Solution | None, str]:
         return None, f"coupling condition fails: rho(XY) / gamma^2 = {rho:.6g} >= 1"
     F = -np.linalg.solve(R, D1.T @ S.C1 + B.T @ X)
     H = -np.linalg.solve(Rt.T, (S.B1 @ Dd.T + Y @ C.T).T).T
-    return _Solution(X, Y, F, H, rho, rx, ry, float(ex[0]), float(ey[0])), ""
+    return _Solution(X=X, Y=Y, F=F, H=H, rho=rho, res_x=rx, res_y=ry, min_x=float(ex[0]),
+                     min_y=float(ey[0])), ""
 
 
 def _psd_factor(M: np.ndarray, what: str, gamma: float) -> np.ndarray:
@@ -464,7 +476,7 @@ def _search(S: GeneralizedPlant, rtol: float, gamma_max: float) -> tuple[float, 
             if _solve(S, lo)[0] is None:
                 break
             hi = lo
-            if lo < 1e-12 * max(1.0, np.linalg.norm(S.D11)):
+            if lo < 1e-12 * max(1.0, float(np.linalg.norm(S.D11))):
                 return 0.0, hi, its
     while hi / lo - 1.0 > rtol if lo > 0 else hi > rtol:
         mid = math.sqrt(lo * hi) if lo > 0 else 0.5 * hi
@@ -476,7 +488,7 @@ def _search(S: GeneralizedPlant, rtol: float, gamma_max: float) -> tuple[float, 
     return lo, hi, its
 
 
-def output_feedback_gamma(plant: object, nmeas: int, ncon: int, *, rtol: float = 1e-9,
+def output_feedback_gamma(plant: PlantLike, nmeas: int, ncon: int, *, rtol: float = 1e-9,
                           gamma_max: float = 1e8) -> tuple[float, float]:
     """The optimal output-feedback attenuation as a bracket ``(infeasible, feasible)``.
 
@@ -490,7 +502,7 @@ def output_feedback_gamma(plant: object, nmeas: int, ncon: int, *, rtol: float =
     return lo, hi
 
 
-def hinf_output_feedback(plant: object, nmeas: int, ncon: int, *, gamma: float | None = None,
+def hinf_output_feedback(plant: PlantLike, nmeas: int, ncon: int, *, gamma: float | None = None,
                          gamma_rel: float = 1.01, rtol: float = 1e-9,
                          gamma_max: float = 1e8) -> OutputFeedbackResult:
     """Central H-infinity output-feedback controller (Glover & Doyle 1988; thesis Ch. 8).

@@ -16,6 +16,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..validation import check_matrix, check_scalar
 
@@ -60,12 +61,15 @@ def critical_scale(A_of_k: Callable[[float], np.ndarray] | tuple[np.ndarray, np.
     rtol
         Relative width of the final bracket.
     """
+    f: Callable[[float], np.ndarray]
     if isinstance(A_of_k, tuple):
         A0 = check_matrix("A_cl0", A_of_k[0], square=True)
         dA = check_matrix("Delta", A_of_k[1], shape=A0.shape)
 
-        def f(k: float) -> np.ndarray:
+        def affine(k: float) -> np.ndarray:
             return A0 + k * dA
+
+        f = affine
     else:
         f = A_of_k
     k_max = check_scalar("k_max", k_max, positive=True)
@@ -73,8 +77,9 @@ def critical_scale(A_of_k: Callable[[float], np.ndarray] | tuple[np.ndarray, np.
     rtol = check_scalar("rtol", rtol, positive=True)
     a0 = spectral_abscissa(f(0.0))
     if a0 >= 0:
-        return CriticalScale(math.nan, None, a0, k_max, rtol,
-                             f"unstable without perturbation (abscissa {a0:.4g})")
+        return CriticalScale(k_star=math.nan, crossing_eigenvalue=None, abscissa_at_0=a0,
+                             k_max=k_max, rtol=rtol,
+                             message=f"unstable without perturbation (abscissa {a0:.4g})")
     ks = np.linspace(0.0, k_max, grid + 1)
     lo = 0.0
     hi = None
@@ -84,8 +89,9 @@ def critical_scale(A_of_k: Callable[[float], np.ndarray] | tuple[np.ndarray, np.
             break
         lo = float(k)
     if hi is None:
-        return CriticalScale(math.inf, None, a0, k_max, rtol,
-                             f"stable for all scanned k in (0, {k_max:g}] ({grid} points)")
+        return CriticalScale(k_star=math.inf, crossing_eigenvalue=None, abscissa_at_0=a0,
+                             k_max=k_max, rtol=rtol,
+                             message=f"stable for all scanned k in (0, {k_max:g}] ({grid} points)")
     while hi - lo > rtol * hi:
         mid = 0.5 * (lo + hi)
         if spectral_abscissa(f(mid)) >= 0:
@@ -96,8 +102,9 @@ def critical_scale(A_of_k: Callable[[float], np.ndarray] | tuple[np.ndarray, np.
     lam = complex(ev[np.argmax(ev.real)])
     kind = "divergence (real eigenvalue)" if abs(lam.imag) < 1e-6 * max(1.0, abs(lam)) \
         else f"flutter at {abs(lam.imag):.4g} rad/s"
-    return CriticalScale(hi, lam, a0, k_max, rtol,
-                         f"k* = {hi:.6g}: {kind}, crossing eigenvalue {lam:.4g}")
+    return CriticalScale(k_star=hi, crossing_eigenvalue=lam, abscissa_at_0=a0, k_max=k_max,
+                         rtol=rtol,
+                         message=f"k* = {hi:.6g}: {kind}, crossing eigenvalue {lam:.4g}")
 
 
 @dataclass(frozen=True)
@@ -111,8 +118,8 @@ class FractionalMonteCarlo:
     seed: int
 
 
-def monte_carlo_fractional(A_x: object, A_xv: object, B_x: object, A_v: object,
-                           B_v: object, closed_loop_of: Callable[[np.ndarray, np.ndarray],
+def monte_carlo_fractional(A_x: ArrayLike, A_xv: ArrayLike, B_x: ArrayLike, A_v: ArrayLike,
+                           B_v: ArrayLike, closed_loop_of: Callable[[np.ndarray, np.ndarray],
                                                                  np.ndarray], *,
                            norm: float, samples: int = 200, seed: int = 0) \
         -> FractionalMonteCarlo:
@@ -144,4 +151,5 @@ def monte_carlo_fractional(A_x: object, A_xv: object, B_x: object, A_v: object,
         a = spectral_abscissa(closed_loop_of(Af, Bf))
         worst = max(worst, a)
         stable += a < 0
-    return FractionalMonteCarlo(norm, samples, stable / samples, worst, seed)
+    return FractionalMonteCarlo(norm=norm, samples=samples, stable_fraction=stable / samples,
+                                worst_abscissa=worst, seed=seed)

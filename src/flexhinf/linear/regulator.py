@@ -60,6 +60,8 @@ __all__ = ["CouplingCheck", "Disturbance", "RegulatorResult", "closed_loop",
            "robust_regulator"]
 
 Disturbance = Literal["literal", "output"]
+#: status of a :class:`RegulatorResult` (a failed step raises instead)
+RegulatorStatus = Literal["ok"]
 
 
 @dataclass(frozen=True)
@@ -131,8 +133,8 @@ class RegulatorResult:
     design_poles: np.ndarray
     full_poles: np.ndarray | None
     full_stable: bool | None
-    disturbance: str
-    status: str
+    disturbance: Disturbance
+    status: RegulatorStatus
     message: str
 
 
@@ -186,7 +188,7 @@ def sylvester_step(At: np.ndarray, Bt: np.ndarray, A_bar: np.ndarray, Ce: np.nda
     """
     Q = Bt @ Ce
     L = sla.solve_sylvester(-At, A_bar, Q)
-    syl = float(np.linalg.norm(L @ A_bar - At @ L - Q) / max(1e-300, np.linalg.norm(Q)))
+    syl = float(np.linalg.norm(L @ A_bar - At @ L - Q) / max(1e-300, float(np.linalg.norm(Q))))
     if not syl < 1e-8:
         raise SolverError(f"Sylvester equation (6.24) residual {syl:.2e} too large")
     QL = L @ Rq @ L.T
@@ -243,8 +245,9 @@ def _plant_zero_check(A_x, B_x, Ce, im: InternalModel) -> None:
                     f"can regulate at this frequency")
 
 
-def controller_from_matrices(Ac: object, Bc: object = None, Cc: object = None,
-                             Dc: object = None) -> control.StateSpace:
+def controller_from_matrices(Ac: ArrayLike, Bc: ArrayLike | None = None,
+                             Cc: ArrayLike | None = None,
+                             Dc: ArrayLike | None = None) -> control.StateSpace:
     """A (6.23)-shaped controller ``xi' = Ac xi + Bc e, u = Cc xi + Dc e`` as a StateSpace.
 
     ``Ac`` may be a ``control.StateSpace`` (validated and returned as a new one).
@@ -259,8 +262,8 @@ def controller_from_matrices(Ac: object, Bc: object = None, Cc: object = None,
     return control.ss(Ac, Bc, Cc, Dc)
 
 
-def closed_loop(A: object, B: object, controller: control.StateSpace, n_x: int, *,
-                perturbation: object | None = None, k: float = 1.0) -> control.StateSpace:
+def closed_loop(A: ArrayLike, B: ArrayLike, controller: control.StateSpace, n_x: int, *,
+                perturbation: ArrayLike | None = None, k: float = 1.0) -> control.StateSpace:
     """Closed loop of the full plant ``X' = (A + k Delta) X + B u`` with controller (6.23).
 
     The controller reads ``e = x - x_ref`` where ``x`` are the first ``n_x`` states and
@@ -292,10 +295,11 @@ def closed_loop(A: object, B: object, controller: control.StateSpace, n_x: int, 
     return control.ss(Acl, Bcl, Ccl, Dcl)
 
 
-def robust_regulator(A_x: object, A_xv: object, B_x: object, C_x: object, *, gamma: float,
-                     frequencies: Sequence[float] = (0.0,), A_v: object | None = None,
-                     B_v: object | None = None, disturbance: Disturbance = "literal",
-                     W: object | None = None, rate: float | None = None,
+def robust_regulator(A_x: ArrayLike, A_xv: ArrayLike, B_x: ArrayLike, C_x: ArrayLike, *,
+                     gamma: float,
+                     frequencies: Sequence[float] = (0.0,), A_v: ArrayLike | None = None,
+                     B_v: ArrayLike | None = None, disturbance: Disturbance = "literal",
+                     W: ArrayLike | None = None, rate: float | None = None,
                      lmi_solver: str = "CLARABEL") -> RegulatorResult:
     """Design the robust regulator (6.23) of Theorem 6.3 (and 6.4 when A_v, B_v are given).
 
@@ -353,7 +357,7 @@ def robust_regulator(A_x: object, A_xv: object, B_x: object, C_x: object, *, gam
         Tk = np.linalg.solve((1j * w * np.eye(nx) - A_bar).T, Ce.T).T
         lhs = float(g ** 2 * np.sum(np.abs(Tk @ B_x) ** 2)) if math.isfinite(g) else math.inf
         rhs = float(np.sum(np.abs(Tk @ K) ** 2)) if K.shape[1] else 0.0
-        checks.append(CouplingCheck(float(w), lhs, rhs, bool(lhs > rhs)))
+        checks.append(CouplingCheck(frequency=float(w), lhs=lhs, rhs=rhs, holds=bool(lhs > rhs)))
     bad = [c for c in checks if not c.holds]
     if bad:
         c = bad[0]
@@ -419,7 +423,7 @@ def robust_regulator(A_x: object, A_xv: object, B_x: object, C_x: object, *, gam
 
 
 def design_regulator(split, *, gamma: float, frequencies: Sequence[float] = (0.0,),
-                     disturbance: Disturbance = "literal", W: object | None = None,
+                     disturbance: Disturbance = "literal", W: ArrayLike | None = None,
                      rate: float | None = None, lmi_solver: str = "CLARABEL") -> RegulatorResult:
     """:func:`robust_regulator` on a :class:`flexhinf.models.modal.PlantSplit`."""
     return robust_regulator(split.A_x, split.A_xv, split.B_x, split.C_x, gamma=gamma,

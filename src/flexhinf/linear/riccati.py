@@ -37,8 +37,10 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import Literal
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..exceptions import ArgumentError, InfeasibleGammaError, ShapeError
 from ..validation import check_matrix, check_scalar
@@ -47,6 +49,11 @@ from .dense import stable_subspace
 
 __all__ = ["GammaResult", "RiccatiResult", "optimal_gamma", "solve_hinf_riccati"]
 
+
+#: status of a :class:`RiccatiResult` (an infeasible level raises instead)
+RiccatiStatus = Literal["ok"]
+#: status of a :class:`GammaResult`: ``"zero"`` when any gamma > 0 is feasible
+GammaStatus = Literal["ok", "zero"]
 
 @dataclass(frozen=True)
 class RiccatiResult:
@@ -93,7 +100,7 @@ class RiccatiResult:
     residual: float
     hamiltonian_margin: float
     min_eig_P: float
-    status: str
+    status: RiccatiStatus
     message: str
     conventions: str = field(default=(
         "F'P + PF + P(KK'/gamma^2 - GG')P + J'J = 0 (3.7); V = x'Px; u1 = -G'Px; "
@@ -129,7 +136,7 @@ class GammaResult:
     rtol: float
     iterations: int
     riccati: RiccatiResult
-    status: str
+    status: GammaStatus
     message: str
 
 
@@ -189,17 +196,18 @@ def _attempt(F, G, K, J, gamma: float, *, check_rtol: float) -> _Attempt:
     try:
         P, hev = _stable_subspace_solution(H, n)
     except (np.linalg.LinAlgError, ValueError) as exc:
-        return _Attempt(False, f"no stabilising solution ({exc})")
+        return _Attempt(ok=False, reason=f"no stabilising solution ({exc})")
     margin = float(np.min(np.abs(hev.real))) if hev.size else math.inf
     hscale = max(1.0, float(np.max(np.abs(hev)))) if hev.size else 1.0
     if margin <= 1e-9 * hscale:
-        return _Attempt(False, f"the Hamiltonian has eigenvalues on the imaginary axis "
-                               f"(min |Re lambda| = {margin:.3g})", margin=margin)
+        return _Attempt(ok=False, reason=f"the Hamiltonian has eigenvalues on the imaginary "
+                                         f"axis (min |Re lambda| = {margin:.3g})", margin=margin)
     if P is None:
-        return _Attempt(False, "the stable invariant subspace of the Hamiltonian is not a "
-                               "graph (X1 singular): no stabilising solution", margin=margin)
+        return _Attempt(ok=False, reason="the stable invariant subspace of the Hamiltonian is "
+                                         "not a graph (X1 singular): no stabilising solution",
+                        margin=margin)
     if not np.all(np.isfinite(P)):
-        return _Attempt(False, "the solver returned non-finite entries", margin=margin)
+        return _Attempt(ok=False, reason="the solver returned non-finite entries", margin=margin)
     P = 0.5 * (P + P.T)
     res = F.T @ P + P @ F + P @ Rq @ P + Q
     nP = float(np.linalg.norm(P))
@@ -209,18 +217,17 @@ def _attempt(F, G, K, J, gamma: float, *, check_rtol: float) -> _Attempt:
     fev = np.linalg.eigvals(F + Rq @ P)
     eigP = np.linalg.eigvalsh(P) if n else np.zeros(0)
     mineig = float(eigP[0]) if n else 0.0
-    a = _Attempt(True, "", P, rel, margin, fev, mineig)
+    reason = ""
     if rel > check_rtol:
-        return _Attempt(False, f"the Riccati residual {rel:.2e} exceeds {check_rtol:.1e}",
-                        P, rel, margin, fev, mineig)
-    if fev.size and float(np.max(fev.real)) >= -1e-10 * hscale:
-        return _Attempt(False, f"F + (KK'/gamma^2 - GG')P is not Hurwitz (max Re eig "
-                               f"{float(np.max(fev.real)):.3g})", P, rel, margin, fev, mineig)
-    if n and mineig < -1e-8 * max(1e-300, float(eigP[-1])):
-        return _Attempt(False, f"the stabilising solution is not positive semidefinite "
-                               f"(smallest eigenvalue {mineig:.3g})", P, rel, margin, fev,
-                        mineig)
-    return a
+        reason = f"the Riccati residual {rel:.2e} exceeds {check_rtol:.1e}"
+    elif fev.size and float(np.max(fev.real)) >= -1e-10 * hscale:
+        reason = (f"F + (KK'/gamma^2 - GG')P is not Hurwitz (max Re eig "
+                  f"{float(np.max(fev.real)):.3g})")
+    elif n and mineig < -1e-8 * max(1e-300, float(eigP[-1])):
+        reason = (f"the stabilising solution is not positive semidefinite "
+                  f"(smallest eigenvalue {mineig:.3g})")
+    return _Attempt(ok=not reason, reason=reason, P=P, residual=rel, margin=margin,
+                    fstar_eigs=fev, min_eig=mineig)
 
 
 def _stable_subspace_solution(H: np.ndarray, n: int) -> tuple[np.ndarray | None, np.ndarray]:
@@ -242,16 +249,16 @@ def _stable_subspace_solution(H: np.ndarray, n: int) -> tuple[np.ndarray | None,
 
 
 def _result(F, G, K, gamma: float, a: _Attempt) -> RiccatiResult:
-    P = a.P
-    assert P is not None
+    P, fstar = a.P, a.fstar_eigs
+    assert P is not None and fstar is not None  # set on every successful attempt
     u_gain = -G.T @ P
     w_gain = K.T @ P / gamma ** 2 if not math.isinf(gamma) else np.zeros((K.shape[1], F.shape[0]))
     cl = np.linalg.eigvals(F + G @ u_gain)
     msg = (f"stabilising PSD solution at gamma = {gamma:.6g}: residual {a.residual:.1e}, "
-           f"max Re eig(F_*) = {float(np.max(a.fstar_eigs.real)) if a.fstar_eigs.size else 0:.4g}"
+           f"max Re eig(F_*) = {float(np.max(fstar.real)) if fstar.size else 0:.4g}"
            f", min eig(P) = {a.min_eig:.3g}, Hamiltonian margin {a.margin:.3g}")
     return RiccatiResult(P=P, gamma=gamma, u_gain=u_gain, w_gain=w_gain, costate_matrix=2 * P,
-                         closed_loop_eigs=cl, worst_case_eigs=a.fstar_eigs,
+                         closed_loop_eigs=cl, worst_case_eigs=fstar,
                          residual=a.residual, hamiltonian_margin=a.margin,
                          min_eig_P=a.min_eig, status="ok", message=msg)
 
@@ -262,7 +269,7 @@ def _check_structure(F, G, J) -> None:
 
 
 # --------------------------------------------------------------------------- public
-def solve_hinf_riccati(F: object, G: object, K: object, J: object, gamma: float, *,
+def solve_hinf_riccati(F: ArrayLike, G: ArrayLike, K: ArrayLike, J: ArrayLike, gamma: float, *,
                        check_rtol: float = 1e-7) -> RiccatiResult:
     """Stabilising PSD solution of the H-infinity Riccati equation (3.7) / (6.22) / (6.30).
 
@@ -309,7 +316,7 @@ def solve_hinf_riccati(F: object, G: object, K: object, J: object, gamma: float,
     return _result(F, G, K, g, a)
 
 
-def optimal_gamma(F: object, G: object, K: object, J: object, *, rtol: float = 1e-6,
+def optimal_gamma(F: ArrayLike, G: ArrayLike, K: ArrayLike, J: ArrayLike, *, rtol: float = 1e-6,
                   check_rtol: float = 1e-7, max_iter: int = 200) -> GammaResult:
     """Smallest gamma for which (3.7) has a stabilising PSD solution (gamma-iteration).
 
@@ -344,8 +351,10 @@ def optimal_gamma(F: object, G: object, K: object, J: object, *, rtol: float = 1
             raise InfeasibleGammaError(f"LQR Riccati equation failed: {a.reason}",
                                        gamma=math.inf, gamma_opt=math.nan)
         r = _result(F, G, K, math.inf, a)
-        return GammaResult(0.0, 0.0, rtol, 1, r, "zero",
-                           "K = 0: the disturbance does not enter; every gamma > 0 is feasible")
+        return GammaResult(gamma_opt=0.0, gamma_lower=0.0, rtol=rtol, iterations=1, riccati=r,
+                           status="zero",
+                           message="K = 0: the disturbance does not enter; every gamma > 0 "
+                                   "is feasible")
     its = 0
     lqr = _attempt(F, G, K, J, math.inf, check_rtol=check_rtol)
     its += 1
@@ -381,8 +390,9 @@ def optimal_gamma(F: object, G: object, K: object, J: object, *, rtol: float = 1
         hi, best = lo, a
         if lo < 1e-12 * start:
             r = _result(F, G, K, hi, best)
-            return GammaResult(hi, 0.0, rtol, its, r, "zero",
-                               f"feasible down to gamma = {hi:.3g}: gamma_opt is ~ 0")
+            return GammaResult(gamma_opt=hi, gamma_lower=0.0, rtol=rtol, iterations=its, riccati=r,
+                               status="zero",
+                               message=f"feasible down to gamma = {hi:.3g}: gamma_opt is ~ 0")
         lo /= 10.0
     while hi / lo - 1.0 > rtol and its < max_iter:
         mid = math.sqrt(hi * lo)
@@ -393,7 +403,8 @@ def optimal_gamma(F: object, G: object, K: object, J: object, *, rtol: float = 1
         else:
             lo = mid
     r = _result(F, G, K, hi, best)
-    return GammaResult(hi, lo, rtol, its, r, "ok",
-                       f"gamma_opt = {hi:.8g} (infeasible at {lo:.8g}; bracket "
+    return GammaResult(gamma_opt=hi, gamma_lower=lo, rtol=rtol, iterations=its, riccati=r,
+                       status="ok",
+                       message=f"gamma_opt = {hi:.8g} (infeasible at {lo:.8g}; bracket "
                        f"{hi / lo - 1:.1e}, {its} Riccati solves)")
 

@@ -7,11 +7,21 @@ python-control ``StateSpace`` in place of ``A`` (with ``B``, ``C``, ``D`` omitte
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING, Literal, TypeAlias, Union, overload
+
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..exceptions import ArgumentError, ArgumentTypeError
 
-__all__ = ["unpack"]
+if TYPE_CHECKING:
+    import control
+
+__all__ = ["SystemLike", "unpack"]
+
+#: a state matrix, or a ``control.StateSpace`` given in its place (python-control ships no
+#: type information, so to the checker the second member is ``Any``)
+SystemLike: TypeAlias = Union[ArrayLike, "control.StateSpace"]  # noqa: UP007 (a string member)
 
 
 def _is_statespace(obj: object) -> bool:
@@ -22,8 +32,23 @@ def _is_statespace(obj: object) -> bool:
     return isinstance(obj, control.StateSpace)
 
 
-def unpack(A: object, B: object, C: object, D: object = None, *, names: str = "A, B, C, D",
-           with_d: bool = True) -> tuple:
+@overload
+def unpack(A: SystemLike, B: ArrayLike | None, C: ArrayLike | None,
+           D: ArrayLike | None = None, *, names: str = ...,
+           with_d: Literal[True] = ...) -> tuple[ArrayLike, ArrayLike, ArrayLike,
+                                                ArrayLike | None]: ...
+
+
+@overload
+def unpack(A: SystemLike, B: ArrayLike | None, C: ArrayLike | None,
+           D: ArrayLike | None = None, *, names: str = ...,
+           with_d: Literal[False]) -> tuple[ArrayLike, ArrayLike, ArrayLike]: ...
+
+
+def unpack(A: SystemLike, B: ArrayLike | None, C: ArrayLike | None,
+           D: ArrayLike | None = None, *, names: str = "A, B, C, D",
+           with_d: bool = True) -> (tuple[ArrayLike, ArrayLike, ArrayLike, ArrayLike | None]
+                                    | tuple[ArrayLike, ArrayLike, ArrayLike]):
     """``(A, B, C, D)`` from matrices or from a ``control.StateSpace`` given as ``A``.
 
     Parameters
@@ -64,8 +89,8 @@ def unpack(A: object, B: object, C: object, D: object = None, *, names: str = "A
                                     f"{float(np.max(np.abs(d))):.3g})")
             return a, b, c
         return a, b, c, d
-    missing = [n.strip() for n, v in zip(names.split(",")[1:3], (B, C)) if v is None]
-    if missing:
+    if B is None or C is None:
+        missing = [n.strip() for n, v in zip(names.split(",")[1:3], (B, C)) if v is None]
         raise ArgumentTypeError(f"{', '.join(missing)}: required unless {first} is a "
                                 f"control.StateSpace")
     return (A, B, C, D) if with_d else (A, B, C)

@@ -29,6 +29,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..exceptions import ModelError, NotHurwitzError
 from .balance import hankel_singular_values
@@ -87,7 +88,8 @@ class UnmodeledNorms:
     blocks: tuple[ModeBlock, ...]
 
 
-def mode_blocks(A_v: object, B_v: object = None, C_v: object = None, *, block_tol: float = 1e-6,
+def mode_blocks(A_v: ArrayLike, B_v: ArrayLike | None = None, C_v: ArrayLike | None = None, *,
+                block_tol: float = 1e-6,
                 first_index: int = 1) -> tuple[ModeBlock, ...]:
     """Split a block-diagonal ``A_v`` into its 2 x 2 mode blocks.
 
@@ -132,11 +134,13 @@ def mode_blocks(A_v: object, B_v: object = None, C_v: object = None, *, block_to
         n0 = float(-(Ck @ adj @ Bk)[0, 0])
         r = hinf_norm(Ak, Bk, Ck)
         bound = abs(n0) / (z * w * w) + abs(n1) / (z * w)
-        out.append(ModeBlock(k + first_index, w, z, n1, n0, r.norm, r.peak_frequency, bound))
+        out.append(ModeBlock(index=k + first_index, omega=w, zeta=z, n1=n1, n0=n0, norm=r.norm,
+                             peak_frequency=r.peak_frequency, bound=bound))
     return tuple(out)
 
 
-def unmodeled_norms(A_v: object, B_v: object = None, C_v: object = None, *, block_tol: float = 1e-6,
+def unmodeled_norms(A_v: ArrayLike, B_v: ArrayLike | None = None, C_v: ArrayLike | None = None, *,
+                    block_tol: float = 1e-6,
                     first_index: int = 1) -> UnmodeledNorms:
     """All the sizes of ``||Delta||_inf`` discussed in 6.3.2 and Theorem 6.2.
 
