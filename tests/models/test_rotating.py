@@ -163,3 +163,7 @@ def test_prescribed_response_bad_input():
         prescribed_hub_response(a, spinup_motion(1.0, 1.0), [0.0, 0.0])
     with pytest.raises(ArgumentError, match="omega_s"):
         spinup_motion(-1.0, 1.0)
+    # an unknown integrator is named with the allowed ones (it used to reach solve_ivp)
+    with pytest.raises(ArgumentError, match=r"method: must be one of RK45, .*'Euler'"):
+        prescribed_hub_response(a, spinup_motion(1.0, 1.0), [0.0, 1.0],
+                                method="Euler")

@@ -163,7 +163,7 @@ class ExactBeamResult:
     delta_dot: np.ndarray
     torque: np.ndarray
     friction: np.ndarray
-    status: str
+    status: BeamStatus
     message: str
     t_end: float
     n_steps: int
@@ -435,7 +435,7 @@ class _Run:
         self.E: list[np.ndarray] = []
         self.k = 0
         self.n_out = 0
-        self.status = "not_settled"
+        self.status: BeamStatus = "not_settled"
         self.message = ""
         self.last_t = 0.0
         self.t_start = 0.0
@@ -461,7 +461,8 @@ class _Run:
         dd = self.P @ wd
         tip = float(Yh[-1])
         ang = th + math.atan2(Yh[-1], X[-1])
-        return BeamState(t, th, thd, d, dd, tip, ang), np.concatenate([q, v])
+        return BeamState(t=t, theta=th, theta_dot=thd, delta=d, delta_dot=dd, tip_deflection=tip,
+                         tip_angle=ang), np.concatenate([q, v])
 
     def friction(self, w: float) -> float:
         p = self.beam.params

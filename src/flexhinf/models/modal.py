@@ -126,7 +126,7 @@ class ModalModel:
 
     def poles(self) -> np.ndarray:
         """Poles implied by (omega, zeta, alpha), sorted like ``np.sort_complex``."""
-        p = [0.0, -self.alpha]
+        p: list[complex] = [0.0, -self.alpha]
         for w, z in zip(self.omega, self.zeta):
             wd = w * np.sqrt(max(0.0, 1.0 - z * z))
             p += [complex(-z * w, wd), complex(-z * w, -wd)]
@@ -153,7 +153,7 @@ class ModalModel:
 def _companion(Ab: np.ndarray, c: np.ndarray, scale: float, name: str) -> np.ndarray:
     """T_b with T_b A_b T_b^-1 companion and first coordinate (c . z) / scale."""
     O = np.vstack([c, c @ Ab]) / scale
-    if abs(np.linalg.det(O)) <= 1e-12 * max(1.0, np.linalg.norm(O) ** 2):
+    if abs(np.linalg.det(O)) <= 1e-12 * max(1.0, float(np.linalg.norm(O)) ** 2):
         raise ModelError(f"{name} is not observable from the tip position: cannot form the "
                          f"companion coordinates of (6.6)")
     return O

@@ -77,7 +77,7 @@ def linearize(model: MultiLinkModel, theta: ArrayLike) -> MultiLinkLinearization
     """Linearise ``model`` about the configuration ``theta`` (module docstring)."""
     x0 = model.equilibrium(theta)
     A, B = model.jacobian(x0, np.zeros(model.n_links))
-    poles = np.linalg.eigvals(A)
+    poles = np.linalg.eigvals(A).astype(np.complex128)  # complex even if all are real
     tol = 1e-9 * max(1.0, float(np.max(np.abs(poles))))
     osc = poles[poles.imag > tol]
     w = np.abs(osc)
@@ -335,7 +335,7 @@ def modal_form(model: MultiLinkModel, theta: ArrayLike) -> MultiLinkModalForm:
     Tc = np.zeros((n, n))
     r = slice(0, 2 * nl)
     Orig = np.vstack([Cbd[:, r], Cbd[:, r] @ Abd[r, r]])
-    if abs(np.linalg.det(Orig)) <= 1e-12 * max(1.0, np.linalg.norm(Orig) ** (2 * nl)):
+    if abs(np.linalg.det(Orig)) <= 1e-12 * max(1.0, float(np.linalg.norm(Orig)) ** (2 * nl)):
         raise ModelError("the rigid motion is not observable from the tip angles")
     Tc[r, r] = Orig
     coeff = np.zeros(nf)

@@ -19,7 +19,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Literal
+from typing import Literal, get_args
 
 import numpy as np
 import scipy.linalg as sla
@@ -34,6 +34,9 @@ from .geometric import geometric_stiffness
 Plane = Literal["in", "out"]
 SpinStatus = Literal["stable", "divergent"]
 ResponseStatus = Literal["completed", "integration_failed"]
+#: the integrators of :func:`scipy.integrate.solve_ivp` (``method=``)
+IvpMethod = Literal["RK45", "RK23", "DOP853", "Radau", "BDF", "LSODA"]
+IVP_METHODS: tuple[IvpMethod, ...] = get_args(IvpMethod)
 
 
 @dataclass(frozen=True)
@@ -202,7 +205,7 @@ class PrescribedResponse:
 def prescribed_hub_response(arm: ArmModel, hub: Callable[[float], tuple[float, float, float]],
                             t_eval: ArrayLike, *,
                             rtol: float = 1e-10, atol: float = 1e-12,
-                            method: str = "DOP853") -> PrescribedResponse:
+                            method: IvpMethod = "DOP853") -> PrescribedResponse:
     """Integrate the delta equations with the hub angle prescribed (module docstring).
 
     Parameters
@@ -219,8 +222,11 @@ def prescribed_hub_response(arm: ArmModel, hub: Callable[[float], tuple[float, f
     Raises
     ------
     ArgumentError
-        If ``t_eval`` is not a strictly increasing 1-D array of at least 2 times.
+        If ``t_eval`` is not a strictly increasing 1-D array of at least 2 times, or
+        ``method`` is not one of :data:`IVP_METHODS`.
     """
+    if method not in IVP_METHODS:
+        raise ArgumentError(f"method: must be one of {', '.join(IVP_METHODS)}, got {method!r}")
     te = as_float_array("t_eval", t_eval)
     if te.ndim != 1 or te.size < 2 or np.any(np.diff(te) <= 0):
         raise ArgumentError("t_eval: must be a strictly increasing 1-D array of >= 2 times, "

@@ -19,6 +19,7 @@ import numpy as np
 import sympy as sp
 
 from ..exceptions import ArgumentError
+from ..params import ModelKind
 from .arm import ArmModel
 
 Coordinates = Literal["physical", "hamiltonian", "design"]
@@ -49,8 +50,8 @@ class SymbolicModel:
     control: sp.Symbol
     f: sp.Matrix
     tip: sp.Expr
-    coordinates: str
-    kind: str = "thesis"
+    coordinates: Coordinates
+    kind: ModelKind = "thesis"
 
     def lambdify(self) -> Callable[[np.ndarray, float], np.ndarray]:
         """``sympy.lambdify`` of f as a function ``(x, u) -> ndarray (n,)``."""

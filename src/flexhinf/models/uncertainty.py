@@ -20,6 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.polynomial.legendre import leggauss
+from numpy.typing import ArrayLike
 
 from ..exceptions import ArgumentError, ShapeError
 from ..validation import as_float_array
@@ -67,16 +68,16 @@ class UncertainArm:
                              f"{self.parameters}, got {wa.shape}")
         return self.arm.perturbed(**{p: float(v) for p, v in zip(self.parameters, wa)})
 
-    def rhs(self, x: object, u: float, w: Sequence[float] | np.ndarray) -> np.ndarray:
+    def rhs(self, x: ArrayLike, u: float, w: Sequence[float] | np.ndarray) -> np.ndarray:
         """f(x, u, w) in physical coordinates (2.10)."""
         return self.model_at(w).rhs(x, u)
 
-    def rhs_design(self, xd: object, u: float, w: Sequence[float] | np.ndarray) -> np.ndarray:
+    def rhs_design(self, xd: ArrayLike, u: float, w: Sequence[float] | np.ndarray) -> np.ndarray:
         """f(x, u, w) in the design coordinates (5.3) of the perturbed model."""
         return self.model_at(w).rhs_design(xd, u)
 
 
-def fractional_delta(uarm: UncertainArm, w: Sequence[float] | np.ndarray, xd: object, *,
+def fractional_delta(uarm: UncertainArm, w: Sequence[float] | np.ndarray, xd: ArrayLike, *,
                      n_quad: int = 12) -> np.ndarray:
     """Delta(x) of (5.6) in design coordinates for a constant deviation ``w``.
 
