@@ -15,6 +15,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .series import Series
 
@@ -74,7 +75,7 @@ def _poly_in_t(a0: np.ndarray, D: int, coeffs: list) -> np.ndarray:
     return out
 
 
-def taylor_coefficients(name: str, a0: object, D: int, *, exponent: float | None = None
+def taylor_coefficients(name: str, a0: ArrayLike, D: int, *, exponent: float | None = None
                         ) -> np.ndarray:
     """c_k = g^(k)(a0) / k!, k = 0..D, for the elementary function ``name``.
 

@@ -23,7 +23,7 @@ import numpy as np
 
 from ..exceptions import ProblemTooLargeError, ShapeError
 from .monomials import count, exponents, rank
-from .series import Series
+from .series import Block, Series
 
 __all__ = ["MAX_KRONECKER_ENTRIES", "kronecker_to_monomial", "kronecker_to_series",
            "monomial_to_kronecker", "series_to_kronecker"]
@@ -120,7 +120,7 @@ def kronecker_to_series(blocks: dict[int, np.ndarray], n: int, *, scalar: bool) 
     p = {m.shape[1] for m in mono.values()}
     if len(p) != 1:
         raise ShapeError(f"blocks: the degrees have different numbers of components {sorted(p)}")
-    bl = [None] * (order + 1)
+    bl: list[Block] = [None] * (order + 1)
     for k, m in mono.items():
         bl[k] = m[:, 0] if scalar else m
     if scalar and p != {1}:

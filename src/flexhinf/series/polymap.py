@@ -5,6 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..exceptions import ShapeError
 from ..validation import as_float_array
@@ -55,7 +56,7 @@ class PolyMap:
         """Highest total degree."""
         return int(self.exponents.sum(axis=1).max()) if self.exponents.size else 0
 
-    def batch(self, X: object) -> np.ndarray:
+    def batch(self, X: ArrayLike) -> np.ndarray:
         """Evaluate at points X (P, n) -> (P, p)."""
         Xa = np.ascontiguousarray(as_float_array("X", X))
         if Xa.ndim != 2 or Xa.shape[1] != self.n_in:
@@ -67,7 +68,7 @@ class PolyMap:
         K.eval_monomials(Xa, self.exponents, self.coefficients, out)
         return out
 
-    def __call__(self, x: object) -> np.ndarray:
+    def __call__(self, x: ArrayLike) -> np.ndarray:
         """Evaluate at one point x (n,) -> (p,)."""
         xa = as_float_array("x", x)
         if xa.shape != (self.n_in,):
@@ -77,7 +78,8 @@ class PolyMap:
     def truncated(self, degree: int) -> PolyMap:
         """The terms of total degree <= degree."""
         keep = self.exponents.sum(axis=1) <= degree
-        return PolyMap(self.exponents[keep], self.coefficients[keep], self.names)
+        return PolyMap(exponents=self.exponents[keep], coefficients=self.coefficients[keep],
+                       names=self.names)
 
     def to_dict(self) -> dict:
         """JSON-ready: one list per output of ``{"exponents": [...], "coef": c}`` terms."""

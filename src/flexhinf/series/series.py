@@ -16,9 +16,11 @@ table (:func:`flexhinf.series.monomials.product_table`).
 from __future__ import annotations
 
 import string
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
+from typing import TypeAlias, Union
 
 import numpy as np
+from numpy.typing import ArrayLike, DTypeLike
 
 from . import _kernels as K
 from .monomials import (
@@ -31,6 +33,11 @@ from .monomials import (
 )
 
 Block = np.ndarray | None
+#: what arithmetic with a :class:`Series` accepts: another series or a constant array / number
+Operand: TypeAlias = Union["Series", ArrayLike]  # noqa: UP007 (a string member)
+#: ``kernel(n, A, a, B, b, out)`` of :meth:`Series._pairwise`: adds block a x block b into out
+_PairKernel: TypeAlias = Callable[[int, np.ndarray, int, np.ndarray, int, np.ndarray],
+                                  np.ndarray]
 
 #: largest number of coefficient products formed at once by :func:`block_contract` (the
 #: GEMM temporaries are chunked over monomials to stay below 8 * CHUNK_ELEMENTS bytes)
@@ -137,7 +144,7 @@ def block_contract(n: int, A: np.ndarray, a: int, B: np.ndarray, b: int, subscri
         width = max(1, o2.shape[1])
         step = max(1, CHUNK_ELEMENTS // max(1, Na * width))
         P = _threads_for(table.size * width)
-        buf = np.zeros((P,) + o2.shape, dtype=o2.dtype) if P > 1 else None
+        tbuf = np.zeros((P,) + o2.shape, dtype=o2.dtype) if P > 1 else None
         for t0 in range(0, Nb, step):
             t1 = min(Nb, t0 + step)
             if first:  # (Na, chunk, *rest_b)
@@ -146,16 +153,16 @@ def block_contract(n: int, A: np.ndarray, a: int, B: np.ndarray, b: int, subscri
             else:  # (Na, *rest_a, chunk) -> view (Na, chunk, rest_a)
                 vals = np.tensordot(A, B[t0:t1], axes=([1], [1]))
                 v3 = np.moveaxis(vals.reshape(Na, -1, t1 - t0), 2, 1)
-            if buf is not None:
+            if tbuf is not None:
                 from . import _kernels_threads as KT
 
-                KT.scatter_table_threads(buf, table[:, t0:t1], v3)
+                KT.scatter_table_threads(tbuf, table[:, t0:t1], v3)
             else:
                 K.scatter_table(o2, table[:, t0:t1], v3)
-        if buf is not None:
+        if tbuf is not None:
             from . import _kernels_threads as KT
 
-            KT.reduce_buffers(o2, buf)
+            KT.reduce_buffers(o2, tbuf)
         return out
     vals = np.einsum(f"S{la},T{lb}->ST{res}", A, B, optimize=True)
     _scatter(n, a, b, np.ascontiguousarray(vals), out)
@@ -206,7 +213,7 @@ class Series:
     __slots__ = ("nvars", "order", "shape", "blocks", "dtype")
 
     def __init__(self, nvars: int, order: int, blocks: Sequence[Block] = (),
-                 shape: tuple[int, ...] | None = None, dtype: object = None):
+                 shape: tuple[int, ...] | None = None, dtype: DTypeLike | None = None):
         self.nvars = int(nvars)
         self.order = int(order)
         bl: list[Block] = [None] * (self.order + 1)
@@ -239,12 +246,12 @@ class Series:
     # ----------------------------------------------------------- construction
     @classmethod
     def zeros(cls, nvars: int, order: int, shape: tuple[int, ...] = (),
-              dtype: object = np.float64) -> Series:
+              dtype: DTypeLike = np.float64) -> Series:
         """The zero series."""
         return cls(nvars, order, (), shape=shape, dtype=dtype)
 
     @classmethod
-    def constant(cls, value: object, nvars: int, order: int) -> Series:
+    def constant(cls, value: ArrayLike, nvars: int, order: int) -> Series:
         """A constant (degree-0) series with the shape of ``value``."""
         v = np.asarray(value)
         if not np.issubdtype(v.dtype, np.complexfloating):
@@ -268,7 +275,7 @@ class Series:
         return cls(nvars, order, [None, np.eye(nvars)] if order >= 1 else [], shape=(nvars,))
 
     @classmethod
-    def linear(cls, M: np.ndarray, order: int, *, offset: object = None) -> Series:
+    def linear(cls, M: ArrayLike, order: int, *, offset: ArrayLike | None = None) -> Series:
         """The vector series ``offset + M x`` (M of shape (p, nvars))."""
         M = np.asarray(M, dtype=float)
         b0 = None if offset is None else np.asarray(offset, dtype=float)[None, :]
@@ -313,9 +320,10 @@ class Series:
     # ----------------------------------------------------------------- access
     def block(self, d: int) -> np.ndarray:
         """Block of degree ``d`` as an array (zeros if absent)."""
-        if d < 0 or d > self.order or self.blocks[d] is None:
+        b = self.blocks[d] if 0 <= d <= self.order else None
+        if b is None:
             return np.zeros((count(self.nvars, d),) + self.shape, dtype=self.dtype)
-        return self.blocks[d]
+        return b
 
     @property
     def mindeg(self) -> int:
@@ -398,14 +406,15 @@ class Series:
         return Series(self.nvars, self.order, blocks, shape=tuple(shape), dtype=self.dtype)
 
     # ------------------------------------------------------------- arithmetic
-    def _coerce(self, other: object) -> Series | None:
+    def _coerce(self, other: Operand) -> Series | None:
         if isinstance(other, Series):
             if other.nvars != self.nvars:
                 raise ValueError(f"series in {self.nvars} and {other.nvars} variables")
             return other
         return None
 
-    def __add__(self, other: object) -> Series:
+    def __add__(self, other: Operand) -> Series:
+        blocks: list[Block]
         o = self._coerce(other)
         if o is None:
             c = np.asarray(other)
@@ -419,13 +428,12 @@ class Series:
                           dtype=np.result_type(self.dtype, c.dtype))
         order = min(self.order, o.order)
         shape = np.broadcast_shapes(self.shape, o.shape)
-        blocks: list[Block] = []
+        blocks = []
         for d in range(order + 1):
             a, b = self.blocks[d], o.blocks[d]
-            if a is None and b is None:
-                blocks.append(None)
-            elif a is None:
-                blocks.append(np.broadcast_to(_align(b, shape), b.shape[:1] + shape).copy())
+            if a is None:
+                blocks.append(None if b is None else
+                              np.broadcast_to(_align(b, shape), b.shape[:1] + shape).copy())
             elif b is None:
                 blocks.append(np.broadcast_to(_align(a, shape), a.shape[:1] + shape).copy())
             else:
@@ -439,16 +447,16 @@ class Series:
         return Series(self.nvars, self.order, [None if b is None else -b for b in self.blocks],
                       shape=self.shape, dtype=self.dtype)
 
-    def __sub__(self, other: object) -> Series:
+    def __sub__(self, other: Operand) -> Series:
         o = self._coerce(other)
         if o is None:
             return self + (-np.asarray(other))
         return self + (-o)
 
-    def __rsub__(self, other: object) -> Series:
+    def __rsub__(self, other: Operand) -> Series:
         return (-self) + other
 
-    def scale(self, c: object) -> Series:
+    def scale(self, c: ArrayLike) -> Series:
         """Multiply by a constant (scalar or array broadcast against the components)."""
         c = np.asarray(c)
         shape = np.broadcast_shapes(self.shape, c.shape)
@@ -456,10 +464,11 @@ class Series:
         return Series(self.nvars, self.order, blocks, shape=shape,
                       dtype=np.result_type(self.dtype, c.dtype))
 
-    def __mul__(self, other: object) -> Series:
-        o = self._coerce(other)
-        if o is None:
+    def __mul__(self, other: Operand) -> Series:
+        if not isinstance(other, Series):
             return self.scale(other)
+        self._coerce(other)  # raises for a different number of variables
+        o = other
         order = min(self.order, o.order)
         shape = np.broadcast_shapes(self.shape, o.shape)
         dtype = np.result_type(self.dtype, o.dtype)
@@ -487,8 +496,8 @@ class Series:
             o, order, shape, dtype,
             lambda n, A, a, B, b, out: block_contract(n, A, a, B, b, subscripts, out=out))
 
-    def _pairwise(self, o: Series, order: int, shape: tuple[int, ...], dtype: object,
-                  kernel: object) -> Series:
+    def _pairwise(self, o: Series, order: int, shape: tuple[int, ...], dtype: DTypeLike,
+                  kernel: _PairKernel) -> Series:
         """Cauchy product of the homogeneous blocks: ``kernel`` adds block a x block b into
         the degree-(a + b) block of the result (truncated at ``order``)."""
         out: list[Block] = [None] * (order + 1)
@@ -501,9 +510,10 @@ class Series:
                 if B is None:
                     continue
                 d = a + b
-                if out[d] is None:
-                    out[d] = np.zeros((count(n, d),) + shape, dtype=dtype)
-                kernel(n, A, a, B, b, out[d])  # type: ignore[operator]
+                od = out[d]
+                if od is None:
+                    od = out[d] = np.zeros((count(n, d),) + shape, dtype=dtype)
+                kernel(n, A, a, B, b, od)
         return Series(n, order, out, shape=shape, dtype=dtype)
 
     def dot(self, other: Series) -> Series:
@@ -543,13 +553,13 @@ class Series:
                 base = base * base
         return result
 
-    def __truediv__(self, other: object) -> Series:
+    def __truediv__(self, other: Operand) -> Series:
         if isinstance(other, Series):
             from .jets import reciprocal
             return self * reciprocal(other)
         return self.scale(1.0 / np.asarray(other))
 
-    def __rtruediv__(self, other: object) -> Series:
+    def __rtruediv__(self, other: Operand) -> Series:
         from .jets import reciprocal
         return reciprocal(self) * other
 
@@ -576,7 +586,7 @@ class Series:
     jacobian = gradient
 
     # ---------------------------------------------------------- evaluation
-    def evaluate(self, X: object) -> np.ndarray:
+    def evaluate(self, X: ArrayLike) -> np.ndarray:
         """Values at points X ``(P, nvars) -> (P, *shape)``; a single point (nvars,) -> shape."""
         Xa = np.asarray(X)
         single = Xa.ndim == 1
@@ -625,7 +635,7 @@ class Series:
         return np.vstack(exps), np.ascontiguousarray(C, dtype=np.float64)
 
     @classmethod
-    def from_monomials(cls, exps: object, coefs: object, order: int | None = None, *,
+    def from_monomials(cls, exps: ArrayLike, coefs: ArrayLike, order: int | None = None, *,
                        nvars: int | None = None, shape: tuple[int, ...] | None = None
                        ) -> Series:
         """Inverse of :meth:`to_monomials` (repeated monomials are summed)."""
