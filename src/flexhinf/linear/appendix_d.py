@@ -18,6 +18,7 @@ from importlib import resources
 
 import control
 import numpy as np
+from numpy.typing import NDArray
 
 from ..models.modal import PlantSplit
 from .norms import hinf_norm
@@ -33,9 +34,9 @@ class AppendixD:
     """The printed Appendix D data."""
 
     split: PlantSplit
-    A: np.ndarray
-    B: np.ndarray
-    Delta_A: np.ndarray
+    A: NDArray[np.float64]
+    B: NDArray[np.float64]
+    Delta_A: NDArray[np.float64]
     controllers: dict[str, control.StateSpace]
     source: str
 
@@ -92,11 +93,12 @@ class ControllerEvaluation:
                 "sine_error_ratio": {str(k): v for k, v in self.sine_error_ratio.items()}}
 
 
-def _abscissa(A: np.ndarray) -> float:
+def _abscissa(A: NDArray[np.float64]) -> float:
     return float(np.max(np.linalg.eigvals(A).real))
 
 
-def evaluate_controller(name: str, A: np.ndarray, B: np.ndarray, dA: np.ndarray,
+def evaluate_controller(name: str, A: NDArray[np.float64], B: NDArray[np.float64],
+                        dA: NDArray[np.float64],
                         ctrl: control.StateSpace, n_x: int, *,
                         sine_frequencies: tuple[float, ...] = (1.0, 4.0),
                         k_max: float = 10.0) -> ControllerEvaluation:

@@ -40,12 +40,12 @@ class BalancedRealization:
     ``max(||W_c,b - diag(hsv)||, ||W_o,b - diag(hsv)||) / hsv[0]``.
     """
 
-    A: np.ndarray
-    B: np.ndarray
-    C: np.ndarray
-    T: np.ndarray
-    T_inv: np.ndarray
-    hsv: np.ndarray
+    A: NDArray[np.float64]
+    B: NDArray[np.float64]
+    C: NDArray[np.float64]
+    T: NDArray[np.float64]
+    T_inv: NDArray[np.float64]
+    hsv: NDArray[np.float64]
     gramian_residual: float
 
 
@@ -63,7 +63,7 @@ def _validate(A: ArrayLike, B: ArrayLike, C: ArrayLike) \
     return A, B, C
 
 
-def _psd_factor(W: np.ndarray) -> np.ndarray:
+def _psd_factor(W: NDArray[np.float64]) -> NDArray[np.float64]:
     """L with L L' = W for a symmetric PSD W (eigen-decomposition, negatives clipped)."""
     W = 0.5 * (W + W.T)
     ev, U = np.linalg.eigh(W)
@@ -72,7 +72,7 @@ def _psd_factor(W: np.ndarray) -> np.ndarray:
 
 
 def gramians(A: ArrayLike, B: ArrayLike | None = None,
-             C: ArrayLike | None = None) -> tuple[np.ndarray, np.ndarray]:
+             C: ArrayLike | None = None) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Controllability and observability Gramians ``(W_c, W_o)`` of (6.14).
 
     ``A`` may be a ``control.StateSpace`` with D = 0 (then omit ``B``, ``C``).
@@ -84,14 +84,14 @@ def gramians(A: ArrayLike, B: ArrayLike | None = None,
 
 
 def hankel_singular_values(A: ArrayLike, B: ArrayLike | None = None,
-                           C: ArrayLike | None = None) -> np.ndarray:
+                           C: ArrayLike | None = None) -> NDArray[np.float64]:
     """Hankel singular values ``sqrt(lambda(W_c W_o))`` in decreasing order.
 
     ``A`` may be a ``control.StateSpace`` with D = 0 (then omit ``B``, ``C``).
     """
     Wc, Wo = gramians(A, B, C)
     Lc, Lo = _psd_factor(Wc), _psd_factor(Wo)
-    return np.linalg.svd(Lo.T @ Lc, compute_uv=False)
+    return np.asarray(np.linalg.svd(Lo.T @ Lc, compute_uv=False), dtype=np.float64)
 
 
 def balanced_realization(A: ArrayLike, B: ArrayLike | None = None,

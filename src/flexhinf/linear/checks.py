@@ -18,6 +18,7 @@ Invariant zeros and the rank test (5.7) are in :mod:`flexhinf.linear.detectabili
 from __future__ import annotations
 
 import numpy as np
+from numpy.typing import NDArray
 
 from ..exceptions import NotDetectableError, NotStabilizableError
 from ..validation import check_cols, check_rows, check_square
@@ -34,7 +35,7 @@ rows_match = check_rows
 cols_match = check_cols
 
 
-def scale_tol(*mats: np.ndarray, rtol: float = 1e-9) -> float:
+def scale_tol(*mats: NDArray[np.float64], rtol: float = 1e-9) -> float:
     """An absolute tolerance ``rtol * max(1, max |entry|)`` over the given matrices."""
     s = 1.0
     for m in mats:
@@ -43,7 +44,8 @@ def scale_tol(*mats: np.ndarray, rtol: float = 1e-9) -> float:
     return rtol * s
 
 
-def _eigen_tests(A: np.ndarray, M: np.ndarray, select, *, left: bool, rtol: float):
+def _eigen_tests(A: NDArray[np.float64], M: NDArray[np.float64], select, *, left: bool,
+                 rtol: float):
     """Eigenvalues selected by ``select`` whose (left / right) eigenspace is annihilated by M.
 
     PBH in eigenvector form: ``lambda`` is uncontrollable from B iff some left eigenvector
@@ -77,7 +79,8 @@ def _eigen_tests(A: np.ndarray, M: np.ndarray, select, *, left: bool, rtol: floa
     return out
 
 
-def check_stabilizable(A: np.ndarray, B: np.ndarray, *, names: tuple[str, str] = ("A", "B"),
+def check_stabilizable(A: NDArray[np.float64], B: NDArray[np.float64], *,
+                       names: tuple[str, str] = ("A", "B"),
                        rtol: float = 1e-10) -> None:
     """PBH test: no eigenvalue with Re lambda >= 0 is uncontrollable from B.
 
@@ -98,7 +101,7 @@ def check_stabilizable(A: np.ndarray, B: np.ndarray, *, names: tuple[str, str] =
             f"|{names[1]}| = {r:.3g} for its left eigenvector w)")
 
 
-def check_no_imaginary_unobservable(A: np.ndarray, C: np.ndarray, *,
+def check_no_imaginary_unobservable(A: NDArray[np.float64], C: NDArray[np.float64], *,
                                     names: tuple[str, str] = ("A", "C"),
                                     rtol: float = 1e-10) -> None:
     """PBH test: no eigenvalue of A on the imaginary axis is unobservable from C.

@@ -15,6 +15,7 @@ basis (the order of the eigenvalues may differ), which the callers do not depend
 from __future__ import annotations
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 #: largest order of a matrix that takes the NumPy path
 NUMPY_MAX_ORDER = 64
@@ -22,11 +23,11 @@ NUMPY_MAX_ORDER = 64
 RTOL = 1e-12
 
 
-def _fro(A: np.ndarray) -> float:
+def _fro(A: NDArray[np.float64]) -> float:
     return float(np.linalg.norm(A)) if A.size else 0.0
 
 
-def balance(A: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def balance(A: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Diagonal balancing ``B = D^-1 A D`` by powers of 2 (Parlett-Reinsch, no permutation).
 
     Returns ``(B, d)`` with ``D = diag(d)``: the rows and columns of A brought to similar
@@ -58,7 +59,7 @@ def balance(A: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return B, d
 
 
-def schur_complex(A: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def schur_complex(A: ArrayLike) -> tuple[NDArray[np.complex128], NDArray[np.complex128]]:
     """Complex Schur form ``A = Z T Z^H`` (T upper triangular, Z unitary) of a square matrix.
 
     As ``scipy.linalg.schur(A, output="complex")``, computed from the eigenvectors in NumPy
@@ -77,7 +78,8 @@ def schur_complex(A: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return sla.schur(A.astype(complex), output="complex")
 
 
-def eig_left_right(A: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def eig_left_right(A: NDArray[np.float64]) -> tuple[NDArray[np.complex128], NDArray[np.complex128],
+                                                    NDArray[np.complex128]]:
     """Eigenvalues with left and right eigenvectors (unit columns): ``A VR = VR diag(w)``,
     ``VL^H A = diag(w) VL^H`` -- as ``scipy.linalg.eig(A, left=True, right=True)``.
 
@@ -106,7 +108,8 @@ def eig_left_right(A: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return sla.eig(A, left=True, right=True)
 
 
-def stable_subspace(H: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def stable_subspace(H: NDArray[np.float64]) \
+        -> tuple[NDArray[np.float64], NDArray[np.complex128]]:
     """Basis U of the invariant subspace of the real matrix H for its eigenvalues with
     negative real part, and all eigenvalues of H.
 

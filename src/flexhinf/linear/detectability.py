@@ -49,7 +49,7 @@ class DetectabilityResult:
 
     detectable: bool
     offending_frequency: float | None
-    zeros: np.ndarray
+    zeros: NDArray[np.complex128]
     min_sigma_on_axis: float
     message: str
 
@@ -73,7 +73,7 @@ def _pencil_sigma(F, G, J, s: complex) -> float:
     return float(sv[k - 1] / max(sv[0], 1e-300))
 
 
-def _square_zeros(F, G, J) -> np.ndarray:
+def _square_zeros(F, G, J) -> NDArray[np.complex128]:
     n, m = G.shape
     M = np.block([[F, G], [J, np.zeros((m, m))]])
     E = sla.block_diag(np.eye(n), np.zeros((m, m)))
@@ -83,7 +83,7 @@ def _square_zeros(F, G, J) -> np.ndarray:
     return ev[np.abs(ev) < 1e12]
 
 
-def invariant_zeros(F: ArrayLike, G: ArrayLike, J: ArrayLike) -> np.ndarray:
+def invariant_zeros(F: ArrayLike, G: ArrayLike, J: ArrayLike) -> NDArray[np.complex128]:
     """Invariant zeros of ``[F, G, J, 0]`` (square or tall systems)."""
     F, G, J = _validate(F, G, J)
     m, p = G.shape[1], J.shape[0]

@@ -15,6 +15,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import NDArray
 
 from ..exceptions import ArgumentTypeError, InternalModelError, NonFiniteError
 from ..validation import as_float_array, check_scalar
@@ -36,8 +37,8 @@ class InternalModel:
         Number p of regulated outputs.
     """
 
-    A: np.ndarray
-    B: np.ndarray
+    A: NDArray[np.float64]
+    B: NDArray[np.float64]
     frequencies: tuple[float, ...]
     outputs: int
 
@@ -113,7 +114,7 @@ def internal_model(frequencies: Sequence[float] | float, *, outputs: int = 1,
     return InternalModel(A=A, B=B, frequencies=tuple(ws), outputs=int(p))
 
 
-def _verify(A: np.ndarray, B: np.ndarray, ws: list[float], p: int) -> None:
+def _verify(A: NDArray[np.float64], B: NDArray[np.float64], ws: list[float], p: int) -> None:
     q = A.shape[0]
     ctrb = np.hstack([np.linalg.matrix_power(A, k) @ B for k in range(q)])
     if np.linalg.matrix_rank(ctrb) < q:

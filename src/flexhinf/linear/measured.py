@@ -26,6 +26,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import NDArray
 
 from ..exceptions import ArgumentError
 from ..models.arm import ArmModel
@@ -55,11 +56,11 @@ class MeasuredRegulator:
         Weights and noise levels used.
     """
 
-    A: np.ndarray
-    B: np.ndarray
-    C: np.ndarray
-    D: np.ndarray
-    e_ref: np.ndarray
+    A: NDArray[np.float64]
+    B: NDArray[np.float64]
+    C: NDArray[np.float64]
+    D: NDArray[np.float64]
+    e_ref: NDArray[np.float64]
     sensors: SensorSet
     synthesis: OutputFeedbackResult
     design_arm: ArmModel

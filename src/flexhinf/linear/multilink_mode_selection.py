@@ -39,7 +39,7 @@ from dataclasses import dataclass
 from typing import Literal
 
 import numpy as np
-from numpy.typing import ArrayLike
+from numpy.typing import ArrayLike, NDArray
 
 from ..exceptions import ArgumentError, InfeasibleGammaError
 from ..models.multilink import MultiLinkModel
@@ -111,7 +111,7 @@ class MultiLinkModeSelection:
                             f"entries 0..modes per link")
 
 
-def _partition(mf: MultiLinkModalForm, k: tuple[int, ...]) -> tuple[np.ndarray, list]:
+def _partition(mf: MultiLinkModalForm, k: tuple[int, ...]) -> tuple[NDArray[np.float64], list]:
     """Plant indices into X and, per link, the unmodeled block list (mode indices)."""
     nl = mf.n_links
     xi = list(range(2 * nl))

@@ -85,7 +85,8 @@ class NormResult:
 class FrequencyResponse:
     """Fast evaluator of ``G(j omega)`` for many frequencies (eigenbasis or solves)."""
 
-    def __init__(self, A: np.ndarray, B: np.ndarray, C: np.ndarray, D: np.ndarray):
+    def __init__(self, A: NDArray[np.float64], B: NDArray[np.float64], C: NDArray[np.float64],
+                 D: NDArray[np.float64]):
         self.A, self.B, self.C, self.D = A, B, C, D
         n = A.shape[0]
         self.n = n
@@ -101,7 +102,7 @@ class FrequencyResponse:
             else:
                 self.lam = lam
 
-    def __call__(self, omega: float) -> np.ndarray:
+    def __call__(self, omega: float) -> NDArray[np.complex128]:
         """Complex matrix ``G(j omega)``."""
         if self.n == 0:
             return self.D.astype(complex)
@@ -109,7 +110,7 @@ class FrequencyResponse:
         if self._modal:
             return (self.CV / (s - self.lam)) @ self.VinvB + self.D
         X = np.linalg.solve(s * np.eye(self.n) - self.A, self.B)
-        return self.C @ X + self.D
+        return np.asarray(self.C @ X + self.D, dtype=np.complex128)  # complex already
 
     def sigma_max(self, omega: float) -> float:
         """Largest singular value of ``G(j omega)``."""
@@ -118,7 +119,7 @@ class FrequencyResponse:
             return float(abs(g[0, 0]))
         return float(np.linalg.norm(g, 2))
 
-    def sigma_max_many(self, omegas: np.ndarray) -> np.ndarray:
+    def sigma_max_many(self, omegas: NDArray[np.float64]) -> NDArray[np.float64]:
         """``sigma_max`` at every frequency of ``omegas`` (vectorised when possible)."""
         omegas = np.asarray(omegas, dtype=float)
         if self._modal and self.D.shape == (1, 1):
@@ -161,7 +162,7 @@ def frequency_response(A: ArrayLike, B: ArrayLike | None = None, C: ArrayLike | 
     return FrequencyResponse(*_validate(A, B, C, D))
 
 
-def _hamiltonian(A, B, C, D, gamma: float) -> np.ndarray:
+def _hamiltonian(A, B, C, D, gamma: float) -> NDArray[np.float64]:
     if not np.any(D):
         return np.block([[A, (B @ B.T) / gamma ** 2], [-(C.T @ C), -A.T]])
     R = gamma ** 2 * np.eye(D.shape[1]) - D.T @ D
@@ -171,7 +172,7 @@ def _hamiltonian(A, B, C, D, gamma: float) -> np.ndarray:
                      [-C.T @ (np.eye(D.shape[0]) + D @ Ri @ D.T) @ C, -Ah.T]])
 
 
-def _imag_axis_freqs(H: np.ndarray, tol: float) -> np.ndarray:
+def _imag_axis_freqs(H: NDArray[np.float64], tol: float) -> NDArray[np.float64]:
     ev = sla.eigvals(H, overwrite_a=True, check_finite=False)
     scale = np.maximum(1.0, np.abs(ev))
     on = np.abs(ev.real) <= tol * scale
@@ -191,7 +192,7 @@ def _maximise(fr: FrequencyResponse, lo: float, hi: float, x0: float) -> tuple[f
     return g0, x0
 
 
-def _polish(fr: FrequencyResponse, cand: np.ndarray, k: int) -> tuple[float, float]:
+def _polish(fr: FrequencyResponse, cand: NDArray[np.float64], k: int) -> tuple[float, float]:
     """Local maximum of the gain between the neighbours of candidate ``cand[k]``."""
     w0 = float(cand[k])
     lo = float(cand[k - 1]) if k > 0 else 0.0
@@ -201,7 +202,8 @@ def _polish(fr: FrequencyResponse, cand: np.ndarray, k: int) -> tuple[float, flo
     return _maximise(fr, lo, hi, w0)
 
 
-def _polish_at(fr: FrequencyResponse, w0: float, crossings: np.ndarray) -> tuple[float, float]:
+def _polish_at(fr: FrequencyResponse, w0: float, crossings: NDArray[np.float64]) -> tuple[float,
+                                                                                          float]:
     """Local maximum between the two crossing frequencies that bracket ``w0``."""
     below = crossings[crossings < w0]
     above = crossings[crossings > w0]
@@ -285,13 +287,13 @@ def hinf_norm(A: ArrayLike, B: ArrayLike | None = None, C: ArrayLike | None = No
 _SCALE_LIMIT = 1e30
 
 
-def _exponent(M: np.ndarray) -> int:
+def _exponent(M: NDArray[np.float64]) -> int:
     """Binary exponent e of ``max |M|`` (``max |M| / 2^e`` in [0.5, 1)); 0 for a zero matrix."""
     mx = float(np.max(np.abs(M))) if M.size else 0.0
     return int(np.frexp(mx)[1]) if mx > 0 else 0
 
 
-def _needs_scaling(*mats: np.ndarray) -> bool:
+def _needs_scaling(*mats: NDArray[np.float64]) -> bool:
     """True if some non-zero matrix has its largest entry outside [1e-30, 1e30].
 
     Then :func:`hinf_norm` works on ``A' = A / 2^eA``, ``B' = B / 2^eB``, ``C' = C / 2^eC``,
@@ -307,7 +309,8 @@ def _needs_scaling(*mats: np.ndarray) -> bool:
     return False
 
 
-def _hinf_norm(A: np.ndarray, B: np.ndarray, C: np.ndarray, D: np.ndarray, *, rtol: float,
+def _hinf_norm(A: NDArray[np.float64], B: NDArray[np.float64], C: NDArray[np.float64],
+               D: NDArray[np.float64], *, rtol: float,
                require_stable: bool, imag_tol: float, max_iter: int) -> NormResult:
     n = A.shape[0]
     fr = FrequencyResponse(A, B, C, D)
@@ -370,7 +373,8 @@ def _hinf_norm(A: np.ndarray, B: np.ndarray, C: np.ndarray, D: np.ndarray, *, rt
 
 def sweep_norm(A: ArrayLike, B: ArrayLike | None = None, C: ArrayLike | None = None,
                D: ArrayLike | None = None, *,
-               omegas: np.ndarray | None = None, points: int = 20001) -> tuple[float, float]:
+               omegas: NDArray[np.float64] | None = None, points: int = 20001) -> tuple[float,
+                                                                                        float]:
     """Peak of ``sigma_max(G(j omega))`` over a dense logarithmic grid (a cross-check).
 
     The default grid spans two decades below the slowest and above the fastest pole

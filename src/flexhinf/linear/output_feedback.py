@@ -57,7 +57,7 @@ from typing import TYPE_CHECKING, Literal, TypeAlias, Union
 
 import numpy as np
 import scipy.linalg as sla
-from numpy.typing import ArrayLike
+from numpy.typing import ArrayLike, NDArray
 
 from ..exceptions import (
     ArgumentError,
@@ -94,15 +94,15 @@ class GeneralizedPlant:
     ``(A, B, C, D)``, a ``control.StateSpace`` or a mapping with keys A, B, C, D).
     """
 
-    A: np.ndarray
-    B1: np.ndarray
-    B2: np.ndarray
-    C1: np.ndarray
-    C2: np.ndarray
-    D11: np.ndarray
-    D12: np.ndarray
-    D21: np.ndarray
-    D22: np.ndarray
+    A: NDArray[np.float64]
+    B1: NDArray[np.float64]
+    B2: NDArray[np.float64]
+    C1: NDArray[np.float64]
+    C2: NDArray[np.float64]
+    D11: NDArray[np.float64]
+    D12: NDArray[np.float64]
+    D21: NDArray[np.float64]
+    D22: NDArray[np.float64]
 
     @classmethod
     def from_matrices(cls, A: ArrayLike, B: ArrayLike, C: ArrayLike, D: ArrayLike | None, *,
@@ -176,15 +176,15 @@ class OutputFeedbackResult:
     status, message : str
     """
 
-    A: np.ndarray
-    B: np.ndarray
-    C: np.ndarray
-    D: np.ndarray
+    A: NDArray[np.float64]
+    B: NDArray[np.float64]
+    C: NDArray[np.float64]
+    D: NDArray[np.float64]
     gamma: float
     gamma_opt: float
     gamma_bracket: tuple[float, float]
     closed_loop_norm: float
-    closed_loop_eigs: np.ndarray
+    closed_loop_eigs: NDArray[np.complex128]
     spectral_radius: float
     residual_X: float
     residual_Y: float
@@ -225,7 +225,7 @@ def _as_plant(plant: object, nmeas: int, ncon: int) -> GeneralizedPlant:
                         f"control.StateSpace, got {type(plant).__name__}")
 
 
-def _rank(M: np.ndarray, rtol: float = 1e-10) -> int:
+def _rank(M: NDArray[np.float64], rtol: float = 1e-10) -> int:
     if M.size == 0:
         return 0
     s = np.linalg.svd(M, compute_uv=False)
@@ -261,7 +261,7 @@ def check_assumptions(P: GeneralizedPlant) -> None:
     _imag_check(A4.T, B4.T, "A4", "[A - jwI, B1; C2, D21] loses row rank")
 
 
-def _imag_check(A: np.ndarray, C: np.ndarray, name: str, what: str) -> None:
+def _imag_check(A: NDArray[np.float64], C: NDArray[np.float64], name: str, what: str) -> None:
     if C.shape[0] == 0 or not np.any(C):
         C = np.zeros((1, A.shape[0]))
     try:
@@ -289,7 +289,8 @@ def _scalings(P: GeneralizedPlant):
     return U12, R12, L21, V21
 
 
-def _scaled(P: GeneralizedPlant) -> tuple[GeneralizedPlant, np.ndarray, np.ndarray]:
+def _scaled(P: GeneralizedPlant) -> tuple[GeneralizedPlant, NDArray[np.float64],
+                                          NDArray[np.float64]]:
     U12, R12, L21, V21 = _scalings(P)
     S = GeneralizedPlant(
         A=P.A, B1=P.B1 @ V21, B2=P.B2 @ R12, C1=U12 @ P.C1, C2=L21 @ P.C2,
@@ -306,10 +307,10 @@ def _scaled(P: GeneralizedPlant) -> tuple[GeneralizedPlant, np.ndarray, np.ndarr
 
 @dataclass
 class _Solution:
-    X: np.ndarray
-    Y: np.ndarray
-    F: np.ndarray
-    H: np.ndarray
+    X: NDArray[np.float64]
+    Y: NDArray[np.float64]
+    F: NDArray[np.float64]
+    H: NDArray[np.float64]
     rho: float
     res_x: float
     res_y: float
@@ -326,7 +327,7 @@ def _gamma_floor(S: GeneralizedPlant) -> float:
     return float(max(vals)) if vals else 0.0
 
 
-def _care(A, B, Q, R, S_) -> tuple[np.ndarray, float] | None:
+def _care(A, B, Q, R, S_) -> tuple[NDArray[np.float64], float] | None:
     """Verified stabilising solution of A'X + XA - (XB + S) R^-1 (B'X + S') + Q = 0."""
     try:
         with np.errstate(all="ignore"):
@@ -383,19 +384,19 @@ def _solve(S: GeneralizedPlant, gamma: float) -> tuple[_Solution | None, str]:
     rho = float(np.max(np.abs(np.linalg.eigvals(X @ Y)))) / g2
     if rho >= 1.0:
         return None, f"coupling condition fails: rho(XY) / gamma^2 = {rho:.6g} >= 1"
-    F = -np.linalg.solve(R, D1.T @ S.C1 + B.T @ X)
-    H = -np.linalg.solve(Rt.T, (S.B1 @ Dd.T + Y @ C.T).T).T
+    F = np.asarray(-np.linalg.solve(R, D1.T @ S.C1 + B.T @ X), dtype=np.float64)
+    H = np.asarray(-np.linalg.solve(Rt.T, (S.B1 @ Dd.T + Y @ C.T).T).T, dtype=np.float64)
     return _Solution(X=X, Y=Y, F=F, H=H, rho=rho, res_x=rx, res_y=ry, min_x=float(ex[0]),
                      min_y=float(ey[0])), ""
 
 
-def _psd_factor(M: np.ndarray, what: str, gamma: float) -> np.ndarray:
+def _psd_factor(M: NDArray[np.float64], what: str, gamma: float) -> NDArray[np.float64]:
     M = 0.5 * (M + M.T)
     w = np.linalg.eigvalsh(M)
     if w[0] <= 0:
         raise InfeasibleGammaError(f"{what} is not positive definite at gamma = {gamma:.6g}",
                                    gamma=gamma)
-    return np.linalg.cholesky(M)
+    return np.asarray(np.linalg.cholesky(M), dtype=np.float64)
 
 
 def _central_controller(S: GeneralizedPlant, sol: _Solution, gamma: float):
@@ -426,8 +427,10 @@ def _central_controller(S: GeneralizedPlant, sol: _Solution, gamma: float):
     return Ah, B1h, C1h, D11h
 
 
-def lower_lft(P: GeneralizedPlant, Ak: np.ndarray, Bk: np.ndarray, Ck: np.ndarray,
-              Dk: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+def lower_lft(P: GeneralizedPlant, Ak: NDArray[np.float64], Bk: NDArray[np.float64],
+              Ck: NDArray[np.float64],
+              Dk: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64],
+                                                NDArray[np.float64], NDArray[np.float64]]:
     """State-space matrices of ``F_l(P, K)`` (w -> z), plant states first.
 
     Raises
@@ -573,7 +576,7 @@ def hinf_output_feedback(plant: PlantLike, nmeas: int, ncon: int, *, gamma: floa
         Ak, Bk, Ck, Dk = (Ak - Bk @ P.D22 @ Mi @ Ck, Bk - Bk @ P.D22 @ Mi @ Dk, Mi @ Ck,
                           Mi @ Dk)
     Acl, Bcl, Ccl, Dcl = lower_lft(P, Ak, Bk, Ck, Dk)
-    eigs = np.linalg.eigvals(Acl)
+    eigs = np.linalg.eigvals(Acl).astype(np.complex128)  # complex even if all are real
     nr = hinf_norm(Acl, Bcl, Ccl, Dcl, rtol=1e-10)
     msg = (f"central controller of order {Ak.shape[0]} at gamma = {g:.6g} (gamma_opt = "
            f"{hi:.6g}); closed-loop ||T_zw||_inf = {nr.norm:.6g} (independent check), "

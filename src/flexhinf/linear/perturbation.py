@@ -16,7 +16,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
-from numpy.typing import ArrayLike
+from numpy.typing import ArrayLike, NDArray
 
 from ..validation import check_matrix, check_scalar
 
@@ -24,7 +24,7 @@ __all__ = ["CriticalScale", "FractionalMonteCarlo", "critical_scale", "monte_car
            "spectral_abscissa"]
 
 
-def spectral_abscissa(A: np.ndarray) -> float:
+def spectral_abscissa(A: NDArray[np.float64]) -> float:
     """``max Re lambda(A)``."""
     return float(np.max(np.linalg.eigvals(A).real))
 
@@ -46,7 +46,8 @@ class CriticalScale:
     message: str
 
 
-def critical_scale(A_of_k: Callable[[float], np.ndarray] | tuple[np.ndarray, np.ndarray], *,
+def critical_scale(A_of_k: Callable[[float], NDArray[np.float64]] | tuple[NDArray[np.float64],
+                                                                          NDArray[np.float64]], *,
                    k_max: float = 10.0, grid: int = 200, rtol: float = 1e-6) -> CriticalScale:
     """Critical perturbation scale k* (bisection on the spectral abscissa).
 
@@ -61,12 +62,12 @@ def critical_scale(A_of_k: Callable[[float], np.ndarray] | tuple[np.ndarray, np.
     rtol
         Relative width of the final bracket.
     """
-    f: Callable[[float], np.ndarray]
+    f: Callable[[float], NDArray[np.float64]]
     if isinstance(A_of_k, tuple):
         A0 = check_matrix("A_cl0", A_of_k[0], square=True)
         dA = check_matrix("Delta", A_of_k[1], shape=A0.shape)
 
-        def affine(k: float) -> np.ndarray:
+        def affine(k: float) -> NDArray[np.float64]:
             return A0 + k * dA
 
         f = affine
@@ -119,8 +120,9 @@ class FractionalMonteCarlo:
 
 
 def monte_carlo_fractional(A_x: ArrayLike, A_xv: ArrayLike, B_x: ArrayLike, A_v: ArrayLike,
-                           B_v: ArrayLike, closed_loop_of: Callable[[np.ndarray, np.ndarray],
-                                                                 np.ndarray], *,
+                           B_v: ArrayLike, closed_loop_of: Callable[[NDArray[np.float64],
+                                                                     NDArray[np.float64]],
+                                                                 NDArray[np.float64]], *,
                            norm: float, samples: int = 200, seed: int = 0) \
         -> FractionalMonteCarlo:
     """Random ``Delta_AB`` of (6.40) with ``||Delta_AB||_2 = norm``: stable fraction.

@@ -119,10 +119,10 @@ class RegulatorResult:
 
     gamma: float
     riccati: RiccatiResult
-    P: np.ndarray
-    A_bar: np.ndarray
-    L: np.ndarray
-    W: np.ndarray
+    P: NDArray[np.float64]
+    A_bar: NDArray[np.float64]
+    L: NDArray[np.float64]
+    W: NDArray[np.float64]
     internal: InternalModel
     controller: control.StateSpace
     coupling: tuple[CouplingCheck, ...]
@@ -130,8 +130,8 @@ class RegulatorResult:
     lmi_max_eig: float
     W_min_eig: float
     lmi_status: str
-    design_poles: np.ndarray
-    full_poles: np.ndarray | None
+    design_poles: NDArray[np.complex128]
+    full_poles: NDArray[np.complex128] | None
     full_stable: bool | None
     disturbance: Disturbance
     status: RegulatorStatus
@@ -180,8 +180,10 @@ def disturbance_matrix(A_xv: ArrayLike, kind: Disturbance) -> NDArray[np.float64
 
 
 
-def sylvester_step(At: np.ndarray, Bt: np.ndarray, A_bar: np.ndarray, Ce: np.ndarray,
-                   Rq: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
+def sylvester_step(At: NDArray[np.float64], Bt: NDArray[np.float64], A_bar: NDArray[np.float64],
+                   Ce: NDArray[np.float64],
+                   Rq: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64],
+                                                     float]:
     """Sylvester (6.24) ``-A~ L + L A_bar = B~ C_e``, checked, and ``Q_L = L R_q L^T``.
 
     Returns ``(L, Q_L, relative residual)``; raises :class:`SolverError` above 1e-8.
@@ -195,15 +197,17 @@ def sylvester_step(At: np.ndarray, Bt: np.ndarray, A_bar: np.ndarray, Ce: np.nda
     return L, 0.5 * (QL + QL.T), syl
 
 
-def lmi_rate(rate: float | None, A_x: np.ndarray, B_x: np.ndarray, P: np.ndarray) -> float:
+def lmi_rate(rate: float | None, A_x: NDArray[np.float64], B_x: NDArray[np.float64],
+             P: NDArray[np.float64]) -> float:
     """The LMI's decay rate: ``rate``, or half the slowest rate of ``A_x - B_x B_x^T P``."""
     if rate is None:
         sf = np.linalg.eigvals(A_x - B_x @ B_x.T @ P)
         rate = 0.5 * float(np.min(np.abs(sf.real)))
     return check_scalar("rate", rate, positive=True)
 
-def _solve_lmi(At: np.ndarray, QL: np.ndarray, LB: np.ndarray, rate: float,
-               solver: str, margin: float = 1e-6) -> tuple[np.ndarray, str]:
+def _solve_lmi(At: NDArray[np.float64], QL: NDArray[np.float64], LB: NDArray[np.float64],
+               rate: float,
+               solver: str, margin: float = 1e-6) -> tuple[NDArray[np.float64], str]:
     """Largest-W solution of (6.25) whose internal-model loop decays at ``rate``.
 
     maximise t  s.t.  W >= t I,  A~W + WA~' + Q_L <= -eps I   (6.25),

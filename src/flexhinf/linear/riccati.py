@@ -40,7 +40,7 @@ from dataclasses import dataclass, field
 from typing import Literal
 
 import numpy as np
-from numpy.typing import ArrayLike
+from numpy.typing import ArrayLike, NDArray
 
 from ..exceptions import ArgumentError, InfeasibleGammaError, ShapeError
 from ..validation import check_matrix, check_scalar
@@ -90,13 +90,13 @@ class RiccatiResult:
         The equation and sign / factor conventions.
     """
 
-    P: np.ndarray
+    P: NDArray[np.float64]
     gamma: float
-    u_gain: np.ndarray
-    w_gain: np.ndarray
-    costate_matrix: np.ndarray
-    closed_loop_eigs: np.ndarray
-    worst_case_eigs: np.ndarray
+    u_gain: NDArray[np.float64]
+    w_gain: NDArray[np.float64]
+    costate_matrix: NDArray[np.float64]
+    closed_loop_eigs: NDArray[np.complex128]
+    worst_case_eigs: NDArray[np.complex128]
     residual: float
     hamiltonian_margin: float
     min_eig_P: float
@@ -141,7 +141,8 @@ class GammaResult:
 
 
 # --------------------------------------------------------------------------- helpers
-def _validate(F, G, K, J) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+def _validate(F, G, K, J) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64],
+                                   NDArray[np.float64]]:
     F = square("F", F)
     n = F.shape[0]
     G = rows_match("G", G, n, "F")
@@ -177,10 +178,10 @@ def _gamma_value(gamma: object) -> float:
 class _Attempt:
     ok: bool
     reason: str
-    P: np.ndarray | None = None
+    P: NDArray[np.float64] | None = None
     residual: float = math.nan
     margin: float = math.nan
-    fstar_eigs: np.ndarray | None = None
+    fstar_eigs: NDArray[np.complex128] | None = None
     min_eig: float = math.nan
 
 
@@ -230,7 +231,8 @@ def _attempt(F, G, K, J, gamma: float, *, check_rtol: float) -> _Attempt:
                     fstar_eigs=fev, min_eig=mineig)
 
 
-def _stable_subspace_solution(H: np.ndarray, n: int) -> tuple[np.ndarray | None, np.ndarray]:
+def _stable_subspace_solution(H: NDArray[np.float64], n: int) \
+        -> tuple[NDArray[np.float64] | None, NDArray[np.complex128]]:
     """P = X2 X1^-1 from the stable invariant subspace of the Hamiltonian H (and eig(H)).
 
     H is balanced by a diagonal similarity before the stable subspace is computed
@@ -244,7 +246,7 @@ def _stable_subspace_solution(H: np.ndarray, n: int) -> tuple[np.ndarray | None,
     X1, X2 = U[:n], U[n:]
     if n and np.linalg.cond(X1) > 1e12:
         return None, ev
-    P = np.linalg.solve(X1.T, X2.T).T
+    P = np.asarray(np.linalg.solve(X1.T, X2.T).T, dtype=np.float64)  # no copy: float64
     return P, ev
 
 
@@ -358,7 +360,7 @@ def optimal_gamma(F: ArrayLike, G: ArrayLike, K: ArrayLike, J: ArrayLike, *, rto
     its = 0
     lqr = _attempt(F, G, K, J, math.inf, check_rtol=check_rtol)
     its += 1
-    if not lqr.ok:
+    if not lqr.ok or lqr.P is None:  # (a successful attempt always has P)
         raise InfeasibleGammaError(f"LQR Riccati equation failed: {lqr.reason}",
                                    gamma=math.inf, gamma_opt=math.nan)
     from .norms import hinf_norm  # local import: norms does not depend on riccati
