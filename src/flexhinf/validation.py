@@ -13,7 +13,7 @@ from collections.abc import Sequence
 from typing import Literal, overload
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import NDArray
 
 from .exceptions import (
     ArgumentError,
@@ -87,7 +87,7 @@ def as_float_array(name: str, value: object) -> NDArray[np.float64]:
 
 def check_matrix(
     name: str,
-    value: ArrayLike,
+    value: object,
     *,
     shape: Sequence[int | None] | None = None,
     ndim: int | None = 2,
@@ -104,7 +104,8 @@ def check_matrix(
     name
         Argument name used in messages.
     value
-        Array-like input.
+        Array-like input (typed ``object``: this is the runtime check that turns anything
+        else into an :class:`ArgumentTypeError` naming it).
     shape
         Expected shape; ``None`` entries match any size.
     ndim
@@ -219,12 +220,12 @@ def check_scalar(
     return int(v) if integer else v
 
 
-def check_square(name: str, value: ArrayLike) -> NDArray[np.float64]:
+def check_square(name: str, value: object) -> NDArray[np.float64]:
     """A finite square float matrix (the message names the matrix and its shape)."""
     return check_matrix(name, value, square=True)
 
 
-def check_rows(name: str, value: ArrayLike, n: int, ref: str, *, cols: int | None = None,
+def check_rows(name: str, value: object, n: int, ref: str, *, cols: int | None = None,
                allow_1d: bool = False) -> NDArray[np.float64]:
     """A finite 2-D matrix with ``n`` rows (and ``cols`` columns if given), e.g. the input
     matrix B of an n-state system whose A is named ``ref``.
@@ -248,7 +249,7 @@ def check_rows(name: str, value: ArrayLike, n: int, ref: str, *, cols: int | Non
     return arr
 
 
-def check_cols(name: str, value: ArrayLike, n: int, ref: str) -> NDArray[np.float64]:
+def check_cols(name: str, value: object, n: int, ref: str) -> NDArray[np.float64]:
     """A finite 2-D matrix with ``n`` columns (an output matrix C of an n-state system whose
     A is named ``ref``); the message names both matrices and both shapes."""
     arr = check_matrix(name, value, ndim=2)
@@ -259,7 +260,7 @@ def check_cols(name: str, value: ArrayLike, n: int, ref: str) -> NDArray[np.floa
 
 
 def check_system(
-    a: ArrayLike, b: ArrayLike, *, names: tuple[str, str] = ("A", "B")
+    a: object, b: object, *, names: tuple[str, str] = ("A", "B")
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Validate a pair (A, B): A square n x n, B n x m; returns float arrays."""
     na, nb = names
