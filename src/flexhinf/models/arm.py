@@ -45,7 +45,7 @@ from dataclasses import dataclass, field
 from typing import Literal
 
 import numpy as np
-from numpy.typing import ArrayLike
+from numpy.typing import ArrayLike, NDArray
 
 from ..beam import ModeSet, compute_modes
 from ..exceptions import ArgumentError, PhysicalParameterError, ShapeError
@@ -67,18 +67,18 @@ class ArmStructure:
     """
 
     m: int
-    M0: np.ndarray
-    M0_fixed: np.ndarray
-    M0_per_payload: np.ndarray
-    N: np.ndarray
-    N_fixed: np.ndarray
-    N_per_payload: np.ndarray
-    K: np.ndarray
-    Fs: np.ndarray
+    M0: NDArray[np.float64]
+    M0_fixed: NDArray[np.float64]
+    M0_per_payload: NDArray[np.float64]
+    N: NDArray[np.float64]
+    N_fixed: NDArray[np.float64]
+    N_per_payload: NDArray[np.float64]
+    K: NDArray[np.float64]
+    Fs: NDArray[np.float64]
     Fh: float
     C: float
     kappa: float
-    tip_rad: np.ndarray  # Phi_e / L0: y = theta + tip_rad . delta   (2.9), rad
+    tip_rad: NDArray[np.float64]  # Phi_e / L0: y = theta + tip_rad . delta   (2.9), rad
     length: float
 
     @property
@@ -92,7 +92,7 @@ class ArmStructure:
         return 2 * (self.m + 1)
 
 
-def structural_damping(params: ArmParameters, modes: ModeSet) -> np.ndarray:
+def structural_damping(params: ArmParameters, modes: ModeSet) -> NDArray[np.float64]:
     """Diagonal of F_s per the parameters' damping model (Ch. 2 rule or ratios)."""
     d = params.damping
     if d.model == "sqrt_stiffness":
@@ -258,14 +258,15 @@ class ArmModel:
         return self.structure.n
 
     # ----------------------------------------------------------------- checking
-    def _state(self, x: ArrayLike, name: str = "x") -> np.ndarray:
+    def _state(self, x: ArrayLike, name: str = "x") -> NDArray[np.float64]:
         a = as_float_array(name, x)
         if a.shape != (self.n,):
             raise ShapeError(f"{name}: expected shape ({self.n},) for {self.m} mode(s), "
                              f"got {a.shape}")
         return np.ascontiguousarray(a)
 
-    def _states(self, X: ArrayLike, U: ArrayLike, name: str = "X") -> tuple[np.ndarray, np.ndarray]:
+    def _states(self, X: ArrayLike, U: ArrayLike, name: str = "X") -> tuple[NDArray[np.float64],
+                                                                            NDArray[np.float64]]:
         a = as_float_array(name, X)
         if a.ndim != 2 or a.shape[1] != self.n:
             raise ShapeError(f"{name}: expected shape (N, {self.n}), got {a.shape}")
@@ -277,7 +278,7 @@ class ArmModel:
         return np.ascontiguousarray(a), np.ascontiguousarray(u)
 
     # ----------------------------------------------------------------- validity
-    def validity_margin(self, x: ArrayLike) -> np.ndarray | float:
+    def validity_margin(self, x: ArrayLike) -> NDArray[np.float64] | float:
         """``det M(delta) / det M(0) = 1 + (delta' N delta) [M0^-1]_00`` per state.
 
         M(delta) = M0 + s e1 e1' is positive definite exactly while this is > 0 (matrix
@@ -309,7 +310,7 @@ class ArmModel:
         out = 1.0 + s * self._consts[5][0]
         return float(out) if out.ndim == 0 else out
 
-    def tip_deflection_ratio(self, x: ArrayLike) -> np.ndarray | float:
+    def tip_deflection_ratio(self, x: ArrayLike) -> NDArray[np.float64] | float:
         """Tip deflection relative to the link length, ``|Phi_e' delta| / L0``, per state.
 
         Accepts the same inputs as :meth:`validity_margin` (a state or a batch, or
@@ -324,13 +325,13 @@ class ArmModel:
         out = np.abs(d @ self.structure.tip_rad)
         return float(out) if out.ndim == 0 else out
 
-    def mass_matrix_definite(self, x: ArrayLike) -> bool | np.ndarray:
+    def mass_matrix_definite(self, x: ArrayLike) -> bool | NDArray[np.bool_]:
         """Whether M(delta) is positive definite (``validity_margin(x) > 0``), per state."""
         mg = self.validity_margin(x)
         return bool(mg > 0.0) if isinstance(mg, float) else mg > 0.0
 
     # --------------------------------------------------------------- evaluation
-    def mass_matrix(self, delta: ArrayLike) -> np.ndarray:
+    def mass_matrix(self, delta: ArrayLike) -> NDArray[np.float64]:
         """M(delta) of (2.8)."""
         d = as_float_array("delta", delta)
         if d.shape != (self.m,):
@@ -339,21 +340,22 @@ class ArmModel:
         M[0, 0] += d @ self.structure.N @ d
         return M
 
-    def rhs(self, x: ArrayLike, u: float = 0.0) -> np.ndarray:
+    def rhs(self, x: ArrayLike, u: float = 0.0) -> NDArray[np.float64]:
         """f(x, u) of (2.10) for one physical state."""
         xs = self._state(x)
         out = np.empty(self.n)
         K.rhs(xs, float(u), self._consts, out)
         return out
 
-    def rhs_batch(self, X: ArrayLike, U: ArrayLike = 0.0) -> np.ndarray:
+    def rhs_batch(self, X: ArrayLike, U: ArrayLike = 0.0) -> NDArray[np.float64]:
         """f(x_k, u_k) for states X (N, n) and inputs U (N,) or a scalar."""
         Xs, Us = self._states(X, U)
         out = np.empty_like(Xs)
         K.rhs_batch(Xs, Us, self._consts, out)
         return out
 
-    def jacobian(self, x: ArrayLike, u: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+    def jacobian(self, x: ArrayLike, u: float = 0.0) -> tuple[NDArray[np.float64],
+                                                              NDArray[np.float64]]:
         """Analytic Jacobians (A, B) = (df/dx, df/du) at (x, u); B has shape (n, 1)."""
         xs = self._state(x)
         A = np.empty((self.n, self.n))
@@ -361,7 +363,8 @@ class ArmModel:
         K.jacobian(xs, float(u), self._consts, A, B)
         return A, B.reshape(-1, 1)
 
-    def jacobian_batch(self, X: ArrayLike, U: ArrayLike = 0.0) -> tuple[np.ndarray, np.ndarray]:
+    def jacobian_batch(self, X: ArrayLike, U: ArrayLike = 0.0) -> tuple[NDArray[np.float64],
+                                                                        NDArray[np.float64]]:
         """Jacobians for N states: A (N, n, n), B (N, n, 1)."""
         Xs, Us = self._states(X, U)
         A = np.empty((Xs.shape[0], self.n, self.n))
@@ -369,7 +372,7 @@ class ArmModel:
         K.jacobian_batch(Xs, Us, self._consts, A, B)
         return A, B[..., None]
 
-    def tip(self, x: ArrayLike, unit: TipUnit = "rad") -> np.ndarray | float:
+    def tip(self, x: ArrayLike, unit: TipUnit = "rad") -> NDArray[np.float64] | float:
         """Tip position (2.9): theta + Phi_e' delta / L0 [rad], or L0 theta + Phi_e' delta [m].
 
         Accepts one state (n,) or a batch (N, n).
@@ -384,7 +387,7 @@ class ArmModel:
             return self.structure.length * y
         raise ArgumentError(f"unit: must be 'rad' or 'm', got {unit!r}")
 
-    def energy(self, x: ArrayLike) -> np.ndarray | float:
+    def energy(self, x: ArrayLike) -> NDArray[np.float64] | float:
         """Mechanical energy 1/2 q'' M(delta) q' + 1/2 delta' K delta (single or batch)."""
         a = as_float_array("x", x)
         nq = self.m + 1
@@ -398,14 +401,14 @@ class ArmModel:
         pot = 0.5 * np.einsum("...i,i,...i->...", d, self.structure.K, d)
         return kin + pot
 
-    def friction_torque(self, theta_dot: ArrayLike) -> np.ndarray:
+    def friction_torque(self, theta_dot: ArrayLike) -> NDArray[np.float64]:
         """Hub friction F_c(theta') + F_h theta' (N m)."""
         w = np.asarray(theta_dot, dtype=float)
         C = self.structure.C if self.friction else 0.0
         return C * np.tanh(0.5 * self.structure.kappa * w) + self.structure.Fh * w
 
     # ------------------------------------------------------ coordinate changes
-    def to_hamiltonian(self, x: ArrayLike) -> np.ndarray:
+    def to_hamiltonian(self, x: ArrayLike) -> NDArray[np.float64]:
         """Nominal transformation (2.11): [q, q'] -> [q, M(delta) q'] (single or batch)."""
         a = as_float_array("x", x)
         nq = self.m + 1
@@ -416,7 +419,7 @@ class ArmModel:
         p[..., 0] += s * qd[..., 0]
         return np.concatenate([q, p], axis=-1)
 
-    def from_hamiltonian(self, xh: ArrayLike) -> np.ndarray:
+    def from_hamiltonian(self, xh: ArrayLike) -> NDArray[np.float64]:
         """Inverse of (2.11): [q, p] -> [q, M(delta)^-1 p]."""
         a = as_float_array("xh", xh)
         nq = self.m + 1
@@ -428,14 +431,14 @@ class ArmModel:
         qd = y - (s * y[..., 0] / (1.0 + s * g0))[..., None] * g
         return np.concatenate([q, qd], axis=-1)
 
-    def rhs_hamiltonian(self, xh: ArrayLike, u: float = 0.0) -> np.ndarray:
+    def rhs_hamiltonian(self, xh: ArrayLike, u: float = 0.0) -> NDArray[np.float64]:
         """f of (2.12) in Hamiltonian coordinates [theta, delta, p_theta, p_delta]."""
         xs = self._state(xh, "xh")
         out = np.empty(self.n)
         K.rhs_hamiltonian(xs, float(u), self._consts, out)
         return out
 
-    def rhs_hamiltonian_batch(self, XH: ArrayLike, U: ArrayLike = 0.0) -> np.ndarray:
+    def rhs_hamiltonian_batch(self, XH: ArrayLike, U: ArrayLike = 0.0) -> NDArray[np.float64]:
         """Batched :meth:`rhs_hamiltonian`."""
         Xs, Us = self._states(XH, U, "XH")
         out = np.empty_like(Xs)
@@ -443,23 +446,23 @@ class ArmModel:
         return out
 
     @property
-    def design_transform(self) -> np.ndarray:
+    def design_transform(self) -> NDArray[np.float64]:
         """S with xd = S xh: replaces theta by the tip position y = theta + K_tip delta (5.3)."""
         S = np.eye(self.n)
         S[0, 1:self.m + 1] = self.structure.tip_rad
         return S
 
-    def to_design(self, x: ArrayLike) -> np.ndarray:
+    def to_design(self, x: ArrayLike) -> NDArray[np.float64]:
         """Physical state -> design coordinates [y, delta, p_theta, p_delta] of (5.3)."""
         return self.to_hamiltonian(x) @ self.design_transform.T
 
-    def from_design(self, xd: ArrayLike) -> np.ndarray:
+    def from_design(self, xd: ArrayLike) -> NDArray[np.float64]:
         """Design coordinates (5.3) -> physical state."""
         a = as_float_array("xd", xd)
         xh = a @ np.linalg.inv(self.design_transform).T
         return self.from_hamiltonian(xh)
 
-    def rhs_design(self, xd: ArrayLike, u: float = 0.0) -> np.ndarray:
+    def rhs_design(self, xd: ArrayLike, u: float = 0.0) -> NDArray[np.float64]:
         """f-bar(x) + G u of (5.3)-(5.5) in design coordinates; G = e_{p_theta}."""
         xs = self._state(xd, "xd")
         S = self.design_transform
@@ -467,13 +470,14 @@ class ArmModel:
         return S @ self.rhs_hamiltonian(xh, u)
 
     @property
-    def input_vector_design(self) -> np.ndarray:
+    def input_vector_design(self) -> NDArray[np.float64]:
         """Constant input vector field G of (2.12)/(5.4): e_{p_theta}."""
         G = np.zeros(self.n)
         G[self.m + 1] = 1.0
         return G
 
-    def jacobian_hamiltonian(self, xh: ArrayLike, u: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+    def jacobian_hamiltonian(self, xh: ArrayLike, u: float = 0.0) -> tuple[NDArray[np.float64],
+                                                                           NDArray[np.float64]]:
         """Analytic Jacobians (A, B) of (2.12) in Hamiltonian coordinates at (xh, u)."""
         xs = self._state(xh, "xh")
         s_ = self.structure
@@ -500,7 +504,8 @@ class ArmModel:
         B[nq, 0] = 1.0
         return A, B
 
-    def jacobian_design(self, xd: ArrayLike, u: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+    def jacobian_design(self, xd: ArrayLike, u: float = 0.0) -> tuple[NDArray[np.float64],
+                                                                      NDArray[np.float64]]:
         """Analytic Jacobians (A, B) in the design coordinates (5.3) at (xd, u)."""
         xs = self._state(xd, "xd")
         S = self.design_transform
@@ -542,7 +547,7 @@ class ArmModel:
         object.__setattr__(obj, "_consts", obj._make_consts())
         return obj
 
-    def linearization(self) -> tuple[np.ndarray, np.ndarray]:
+    def linearization(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """(A, B) of (2.10) at the origin, physical coordinates."""
         return self.jacobian(np.zeros(self.n), 0.0)
 

@@ -53,6 +53,7 @@ from dataclasses import dataclass
 from typing import Any, Literal
 
 import numpy as np
+from numpy.typing import NDArray
 
 from ..beam import ModeSet, compute_modes
 from ..exceptions import ArgumentError, MissingDependencyError
@@ -108,8 +109,8 @@ class BeamState:
     t: float
     theta: float
     theta_dot: float
-    delta: np.ndarray
-    delta_dot: np.ndarray
+    delta: NDArray[np.float64]
+    delta_dot: NDArray[np.float64]
     tip_deflection: float
     tip_angle: float
 
@@ -153,16 +154,16 @@ class ExactBeamResult:
         Caller's per-step record (e.g. controller states); 0 columns if none.
     """
 
-    t: np.ndarray
-    theta: np.ndarray
-    theta_dot: np.ndarray
-    tip_deflection: np.ndarray
-    tip_rad: np.ndarray
-    tip_angle: np.ndarray
-    delta: np.ndarray
-    delta_dot: np.ndarray
-    torque: np.ndarray
-    friction: np.ndarray
+    t: NDArray[np.float64]
+    theta: NDArray[np.float64]
+    theta_dot: NDArray[np.float64]
+    tip_deflection: NDArray[np.float64]
+    tip_rad: NDArray[np.float64]
+    tip_angle: NDArray[np.float64]
+    delta: NDArray[np.float64]
+    delta_dot: NDArray[np.float64]
+    torque: NDArray[np.float64]
+    friction: NDArray[np.float64]
     status: BeamStatus
     message: str
     t_end: float
@@ -171,7 +172,7 @@ class ExactBeamResult:
     elements: int
     wall_time: float
     length: float
-    extra: np.ndarray
+    extra: NDArray[np.float64]
 
     @property
     def ok(self) -> bool:
@@ -225,12 +226,12 @@ class ExactBeam:
         """L0 [m]."""
         return float(self.params.length)
 
-    def modal_damping_ratios(self, modes: ModeSet) -> np.ndarray:
+    def modal_damping_ratios(self, modes: ModeSet) -> NDArray[np.float64]:
         """Damping ratios d_K omega_i / (2 EI) of the clamped modes under bending damping."""
         EI = self.params.flexural_rigidity
         return self.bending_damping * np.asarray(modes.omega) / (2.0 * EI)
 
-    def projection(self, modes: ModeSet | None) -> np.ndarray:
+    def projection(self, modes: ModeSet | None) -> NDArray[np.float64]:
         """Matrix P (m, n_e + 1): delta = P [w_1..w_ne, psi_tip] (mass-weighted fit)."""
         if modes is None:
             return np.zeros((0, self.elements + 1))
@@ -247,7 +248,7 @@ class ExactBeam:
             hub_angle: HubMotion | None = None, theta0: float = 0.0, omega0: float = 0.0,
             modes: ModeSet | None = None, dt_out: float = 0.01, step: float = 1e-3,
             torque_limit: float = math.inf, torque_mode: Literal["saturate", "stop"] = "saturate",
-            divergence_bound: float = 1e6, record: Callable[[], np.ndarray] | None = None,
+            divergence_bound: float = 1e6, record: Callable[[], NDArray[np.float64]] | None = None,
             spectral_radius: float = 0.9) -> ExactBeamResult:
         """Integrate the beam from rest-shape (undeformed) initial conditions.
 
@@ -372,7 +373,7 @@ class _Run:
     def __init__(self, beam: ExactBeam, exu: Any, ii: Any, *, tf: float, h: float,
                  every: int, torque: TorqueLaw | None, hub_angle: HubMotion | None,
                  theta0: float, omega0: float, modes: ModeSet | None, lim: float,
-                 stop: bool, bound: float, record: Callable[[], np.ndarray] | None,
+                 stop: bool, bound: float, record: Callable[[], NDArray[np.float64]] | None,
                  rho_inf: float):
         self.beam, self.exu = beam, exu
         self.tf, self.h, self.every = tf, h, every
@@ -432,7 +433,7 @@ class _Run:
         self.T = np.full(nmax, np.nan)
         self.Y = np.full((nmax, 6), np.nan)
         self.D = np.full((nmax, 2 * self.m), np.nan)
-        self.E: list[np.ndarray] = []
+        self.E: list[NDArray[np.float64]] = []
         self.k = 0
         self.n_out = 0
         self.status: BeamStatus = "not_settled"
@@ -441,7 +442,7 @@ class _Run:
         self.t_start = 0.0
         self.user_error: Exception | None = None
 
-    def state(self, t: float) -> tuple[BeamState, np.ndarray]:
+    def state(self, t: float) -> tuple[BeamState, NDArray[np.float64]]:
         q = self.mbs.systemData.GetODE2Coordinates()
         v = self.mbs.systemData.GetODE2Coordinates_t()
         ix = self.ix

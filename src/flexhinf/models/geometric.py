@@ -12,13 +12,14 @@ from functools import lru_cache
 
 import numpy as np
 from numpy.polynomial.legendre import leggauss
+from numpy.typing import NDArray
 
 from ..beam import ModeSet, compute_modes
 from ..params import ArmParameters
 
 
 @lru_cache(maxsize=32)
-def _gauss(n: int) -> tuple[np.ndarray, np.ndarray]:
+def _gauss(n: int) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     x, w = leggauss(n)
     xi, wq = 0.5 * (x + 1.0), 0.5 * w
     xi.setflags(write=False)
@@ -26,7 +27,7 @@ def _gauss(n: int) -> tuple[np.ndarray, np.ndarray]:
     return xi, wq
 
 
-def _slopes(modes: ModeSet) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def _slopes(modes: ModeSet) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
     """Gauss-Legendre nodes / weights on [0, 1] and phi_i'(xi) there (m, n_quad).
 
     The integrands are products of two slopes (oscillating at most like 2 beta_m xi)
@@ -36,7 +37,7 @@ def _slopes(modes: ModeSet) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return xi, wq, modes.shape(xi, 1)
 
 
-def slope_gram(modes: ModeSet) -> np.ndarray:
+def slope_gram(modes: ModeSet) -> NDArray[np.float64]:
     """``int_0^1 phi_i'(xi) phi_j'(xi) dxi`` (dimensionless): the payload's stiffening per kg.
 
     ``M_L * slope_gram(modes)`` is the payload part of :func:`geometric_stiffness`
@@ -49,7 +50,7 @@ def slope_gram(modes: ModeSet) -> np.ndarray:
     return out
 
 
-def link_geometric_stiffness(params: ArmParameters, modes: ModeSet) -> np.ndarray:
+def link_geometric_stiffness(params: ArmParameters, modes: ModeSet) -> NDArray[np.float64]:
     """Link part of S: ``int_0^1 rho L0 (1 - xi^2) / 2 phi_i' phi_j' dxi`` [kg].
 
     The geometric stiffness of the link's own centrifugal tension
@@ -63,7 +64,7 @@ def link_geometric_stiffness(params: ArmParameters, modes: ModeSet) -> np.ndarra
     return out
 
 
-def geometric_stiffness(params: ArmParameters, modes: ModeSet | None = None) -> np.ndarray:
+def geometric_stiffness(params: ArmParameters, modes: ModeSet | None = None) -> NDArray[np.float64]:
     r"""Geometric-stiffness matrix S of the centrifugal tension, per unit theta'^2 [kg].
 
     ``S_ij = int_0^1 [rho L0 (1 - xi^2) / 2 + M_L] phi_i'(xi) phi_j'(xi) dxi`` (module
@@ -83,7 +84,7 @@ def geometric_stiffness(params: ArmParameters, modes: ModeSet | None = None) -> 
     return out
 
 
-def centrifugal_matrix(params: ArmParameters, modes: ModeSet | None = None) -> np.ndarray:
+def centrifugal_matrix(params: ArmParameters, modes: ModeSet | None = None) -> NDArray[np.float64]:
     """N = rho L0 G + M_L Phi_e Phi_e' - S of the stiffened model [kg] (m11 = M0_00 + d'Nd)."""
     modes = compute_modes(params) if modes is None else modes
     out = (params.mass_per_length * params.length * np.asarray(modes.gram)

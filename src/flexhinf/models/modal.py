@@ -31,6 +31,7 @@ from typing import Literal
 import control
 import numpy as np
 import scipy.linalg as sla
+from numpy.typing import NDArray
 
 from ..exceptions import ArgumentError, ModelError
 from .arm import ArmModel
@@ -48,13 +49,13 @@ class PlantSplit:
     """
 
     i: int
-    A_x: np.ndarray
-    A_xv: np.ndarray
-    B_x: np.ndarray
-    C_x: np.ndarray
-    A_v: np.ndarray
-    B_v: np.ndarray
-    C_v: np.ndarray
+    A_x: NDArray[np.float64]
+    A_xv: NDArray[np.float64]
+    B_x: NDArray[np.float64]
+    C_x: NDArray[np.float64]
+    A_v: NDArray[np.float64]
+    B_v: NDArray[np.float64]
+    C_v: NDArray[np.float64]
 
     @property
     def n_x(self) -> int:
@@ -99,14 +100,14 @@ class ModalModel:
         max |off-block entry| / max |A| before the exact zeros were imposed.
     """
 
-    A: np.ndarray
-    B: np.ndarray
-    C: np.ndarray
-    T: np.ndarray
-    omega: np.ndarray
-    zeta: np.ndarray
+    A: NDArray[np.float64]
+    B: NDArray[np.float64]
+    C: NDArray[np.float64]
+    T: NDArray[np.float64]
+    omega: NDArray[np.float64]
+    zeta: NDArray[np.float64]
     alpha: float
-    tip_coefficients: np.ndarray
+    tip_coefficients: NDArray[np.float64]
     unit: str
     block_residual: float
 
@@ -124,7 +125,7 @@ class ModalModel:
         """The model as ``control.StateSpace(A, B, C, 0)`` with output y (tip)."""
         return control.ss(self.A, self.B, self.C, np.zeros((1, 1)))
 
-    def poles(self) -> np.ndarray:
+    def poles(self) -> NDArray[np.complex128]:
         """Poles implied by (omega, zeta, alpha), sorted like ``np.sort_complex``."""
         p: list[complex] = [0.0, -self.alpha]
         for w, z in zip(self.omega, self.zeta):
@@ -150,7 +151,8 @@ class ModalModel:
         )
 
 
-def _companion(Ab: np.ndarray, c: np.ndarray, scale: float, name: str) -> np.ndarray:
+def _companion(Ab: NDArray[np.float64], c: NDArray[np.float64], scale: float,
+               name: str) -> NDArray[np.float64]:
     """T_b with T_b A_b T_b^-1 companion and first coordinate (c . z) / scale."""
     O = np.vstack([c, c @ Ab]) / scale
     if abs(np.linalg.det(O)) <= 1e-12 * max(1.0, float(np.linalg.norm(O)) ** 2):

@@ -23,6 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import sympy as sp
+from numpy.typing import NDArray
 
 from .multilink import MultiLinkModel, link_gram
 
@@ -119,7 +120,7 @@ def lambdified(sym: SymbolicMultiLink):
     Mf = sp.lambdify([sym.q], sym.mass_matrix, modules="numpy")
     Ff = sp.lambdify([sym.q, sym.qd, sym.u], sym.forcing, modules="numpy")
 
-    def rhs(x: np.ndarray, u: np.ndarray) -> np.ndarray:
+    def rhs(x: NDArray[np.float64], u: NDArray[np.float64]) -> NDArray[np.float64]:
         nq = len(sym.q)
         qq, qqd = x[:nq], x[nq:]
         M = np.array(Mf(qq), dtype=float)

@@ -248,11 +248,11 @@ def prescribed_hub_response(arm: ArmModel, hub: Callable[[float], tuple[float, f
     b = np.zeros(n)
     b[m:] = -sla.cho_solve(cho, m2)
 
-    def f(t: float, y: np.ndarray) -> np.ndarray:
+    def f(t: float, y: NDArray[np.float64]) -> NDArray[np.float64]:
         _, thd, thdd = hub(t)
         return A0 @ y + (thd * thd) * (A1 @ y) + thdd * b
 
-    def jac(t: float, y: np.ndarray) -> np.ndarray:
+    def jac(t: float, y: NDArray[np.float64]) -> NDArray[np.float64]:
         _, thd, _ = hub(t)
         return A0 + (thd * thd) * A1
 

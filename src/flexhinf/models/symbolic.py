@@ -17,6 +17,7 @@ from typing import Literal
 
 import numpy as np
 import sympy as sp
+from numpy.typing import NDArray
 
 from ..exceptions import ArgumentError
 from ..params import ModelKind
@@ -53,21 +54,21 @@ class SymbolicModel:
     coordinates: Coordinates
     kind: ModelKind = "thesis"
 
-    def lambdify(self) -> Callable[[np.ndarray, float], np.ndarray]:
+    def lambdify(self) -> Callable[[NDArray[np.float64], float], NDArray[np.float64]]:
         """``sympy.lambdify`` of f as a function ``(x, u) -> ndarray (n,)``."""
         fn = sp.lambdify((self.states, self.control), list(self.f), modules="numpy")
 
-        def call(x: np.ndarray, u: float) -> np.ndarray:
+        def call(x: NDArray[np.float64], u: float) -> NDArray[np.float64]:
             return np.array(fn(tuple(x), u), dtype=float)
 
         return call
 
 
-def _mat(a: np.ndarray) -> sp.Matrix:
+def _mat(a: NDArray[np.float64]) -> sp.Matrix:
     return sp.Matrix(a.shape[0], a.shape[1], [sp.Float(float(v), 17) for v in a.ravel()])
 
 
-def _vec(a: np.ndarray) -> sp.Matrix:
+def _vec(a: NDArray[np.float64]) -> sp.Matrix:
     return sp.Matrix([sp.Float(float(v), 17) for v in np.ravel(a)])
 
 

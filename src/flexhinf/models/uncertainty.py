@@ -20,7 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.polynomial.legendre import leggauss
-from numpy.typing import ArrayLike
+from numpy.typing import ArrayLike, NDArray
 
 from ..exceptions import ArgumentError, ShapeError
 from ..validation import as_float_array
@@ -60,7 +60,7 @@ class UncertainArm:
         """Number of uncertain parameters."""
         return len(self.parameters)
 
-    def model_at(self, w: Sequence[float] | np.ndarray) -> ArmModel:
+    def model_at(self, w: Sequence[float] | NDArray[np.float64]) -> ArmModel:
         """The perturbed model for deviations ``w`` (P_i = P_i0 (1 + w_i))."""
         wa = as_float_array("w", w)
         if wa.shape != (self.n_w,):
@@ -68,17 +68,19 @@ class UncertainArm:
                              f"{self.parameters}, got {wa.shape}")
         return self.arm.perturbed(**{p: float(v) for p, v in zip(self.parameters, wa)})
 
-    def rhs(self, x: ArrayLike, u: float, w: Sequence[float] | np.ndarray) -> np.ndarray:
+    def rhs(self, x: ArrayLike, u: float,
+            w: Sequence[float] | NDArray[np.float64]) -> NDArray[np.float64]:
         """f(x, u, w) in physical coordinates (2.10)."""
         return self.model_at(w).rhs(x, u)
 
-    def rhs_design(self, xd: ArrayLike, u: float, w: Sequence[float] | np.ndarray) -> np.ndarray:
+    def rhs_design(self, xd: ArrayLike, u: float,
+                   w: Sequence[float] | NDArray[np.float64]) -> NDArray[np.float64]:
         """f(x, u, w) in the design coordinates (5.3) of the perturbed model."""
         return self.model_at(w).rhs_design(xd, u)
 
 
-def fractional_delta(uarm: UncertainArm, w: Sequence[float] | np.ndarray, xd: ArrayLike, *,
-                     n_quad: int = 12) -> np.ndarray:
+def fractional_delta(uarm: UncertainArm, w: Sequence[float] | NDArray[np.float64], xd: ArrayLike, *,
+                     n_quad: int = 12) -> NDArray[np.float64]:
     """Delta(x) of (5.6) in design coordinates for a constant deviation ``w``.
 
     ``Delta(x) = int_0^1 d(f-bar_w - f-bar_0)(lambda x)/dx d lambda`` by Gauss-Legendre
@@ -108,18 +110,18 @@ class DeltaAB:
     (6.39) assumes to be zero; ``norm_vx`` its largest singular value.
     """
 
-    delta_a: np.ndarray
-    delta_b: np.ndarray
-    delta_ab: np.ndarray
+    delta_a: NDArray[np.float64]
+    delta_b: NDArray[np.float64]
+    delta_ab: NDArray[np.float64]
     norm: float
-    delta_a_v: np.ndarray
-    delta_b_v: np.ndarray
-    delta_a_vx: np.ndarray
+    delta_a_v: NDArray[np.float64]
+    delta_b_v: NDArray[np.float64]
+    delta_a_vx: NDArray[np.float64]
     norm_vx: float
     i: int
 
 
-def delta_ab(uarm: UncertainArm, w: Sequence[float] | np.ndarray, i: int, *,
+def delta_ab(uarm: UncertainArm, w: Sequence[float] | NDArray[np.float64], i: int, *,
              unit: str = "rad") -> DeltaAB:
     """Delta_AB of (6.40) for deviation ``w`` and first unmodeled mode ``i``."""
     nominal = modal_model(uarm.arm, unit=unit)  # type: ignore[arg-type]
