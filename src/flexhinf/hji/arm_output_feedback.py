@@ -28,7 +28,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Literal
+from typing import TYPE_CHECKING, Literal
 
 import numpy as np
 
@@ -42,6 +42,9 @@ from .measurement import Measurement, measurement_from_matrices
 from .output_feedback import ObserverController, design_observer_controller
 from .problem import HJIProblem, quadratic_block
 from .regulators import _arm_with_friction
+
+if TYPE_CHECKING:
+    from ..models.sensors import SensorSet
 
 DEFAULT_SENSORS: tuple[str, ...] = ("hub_angle", "hub_velocity", "tip_position")
 #: noise levels used for sensors whose configured noise is 0 [rad, rad/s, rad]
@@ -85,7 +88,7 @@ class ArmObserverDesign:
     arm: ArmModel
     coordinates: Literal["modal", "design"]
     T: np.ndarray | None
-    sensors: object
+    sensors: SensorSet
     C: np.ndarray
     noise: np.ndarray
     reference_gain: np.ndarray
@@ -100,7 +103,7 @@ class ArmObserverDesign:
         return self.controller if self.integral is None else self.integral
 
 
-def arm_observer_problem(arm: ArmModel | None = None, *, sensors: Sequence[object] | object
+def arm_observer_problem(arm: ArmModel | None = None, *, sensors: Sequence[object] | SensorSet
                          = DEFAULT_SENSORS, weight: float = 1.0, process_noise: float = 1e-2,
                          noise: Sequence[float] | None = None, friction: bool | None = False,
                          modes: int = 6):
@@ -150,7 +153,7 @@ def arm_observer_problem(arm: ArmModel | None = None, *, sensors: Sequence[objec
         out = [f0.reshape((n, 1))]
         if Dg >= 1:
             g = g2.truncate(Dg - 1)
-            blocks = []
+            blocks: list[np.ndarray | None] = []
             for d, b in enumerate(g.blocks):
                 if b is None and d > 0:
                     blocks.append(None)
@@ -192,7 +195,7 @@ def arm_observer_problem(arm: ArmModel | None = None, *, sensors: Sequence[objec
 
 def arm_observer_controller(arm: ArmModel | None = None, *, order: int,
                             gamma: float | None = None, gamma_factor: float = 2.0,
-                            sensors: Sequence[object] | object = DEFAULT_SENSORS,
+                            sensors: Sequence[object] | SensorSet = DEFAULT_SENSORS,
                             weight: float = 1.0, process_noise: float = 1e-2,
                             noise: Sequence[float] | None = None,
                             friction: bool | None = False, modes: int = 6,
@@ -227,7 +230,7 @@ def arm_observer_controller(arm: ArmModel | None = None, *, order: int,
                              reference_gain=info["reference_gain"], gamma_opt=gopt,
                              problem=prob, measurement=meas,
                              integral=None if src is None else IntegralObserverController(
-                                 oc, src))
+                                 observer=oc, source=src))
 
 
 def _integrate_tip(prob: HJIProblem, meas: Measurement, info: dict, weight: float,
@@ -243,7 +246,7 @@ def _integrate_tip(prob: HJIProblem, meas: Measurement, info: dict, weight: floa
 
 # ------------------------------------------------------------------ Ch. 5 setting
 def ch5_observer_problem(arm: ArmModel | None = None, *,
-                         sensors: Sequence[object] | object = DEFAULT_SENSORS,
+                         sensors: Sequence[object] | SensorSet = DEFAULT_SENSORS,
                          weight: float = 1.0, noise: Sequence[float] | None = None,
                          friction: bool | None = False
                          ) -> tuple[HJIProblem, Measurement, dict]:
@@ -310,7 +313,7 @@ def ch5_observer_problem(arm: ArmModel | None = None, *,
     return prob, meas, info
 
 
-def _noise(sens: object, noise: Sequence[float] | None, ny: int) -> np.ndarray:
+def _noise(sens: SensorSet, noise: Sequence[float] | None, ny: int) -> np.ndarray:
     if noise is None:
         return np.where(sens.noise > 0, sens.noise, DEFAULT_NOISE)
     sig = np.asarray(noise, dtype=float)
@@ -340,7 +343,7 @@ def _linear_gamma_opt(prob: HJIProblem, meas: Measurement, C: np.ndarray) -> flo
 
 def ch5_observer_controller(arm: ArmModel | None = None, *, order: int,
                             gamma: float | None = None, gamma_factor: float = 2.0,
-                            sensors: Sequence[object] | object = DEFAULT_SENSORS,
+                            sensors: Sequence[object] | SensorSet = DEFAULT_SENSORS,
                             weight: float = 1.0, noise: Sequence[float] | None = None,
                             friction: bool | None = False,
                             allow_coupling_failure: bool = False,
@@ -369,4 +372,4 @@ def ch5_observer_controller(arm: ArmModel | None = None, *, order: int,
                              reference_gain=info["reference_gain"], gamma_opt=gopt,
                              problem=prob, measurement=meas,
                              integral=None if src is None else IntegralObserverController(
-                                 oc, src))
+                                 observer=oc, source=src))

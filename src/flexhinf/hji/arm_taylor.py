@@ -74,9 +74,9 @@ def _mass_solve(arm: ArmModel, delta: Series, rhs: Series, w_payload: Series | N
     e1[0] = 1.0
     B = Series.stack([rhs, Series.constant(e1, rhs.nvars, rhs.order)], axis=1)  # (nq, 2)
     X = jets.solve(M0, B)
-    y0, g = X[:, 0], X[:, 1]
-    c = s * y0[0] / (s * g[0] + 1.0)
-    return y0 - g * c, s
+    y0, gs = X[:, 0], X[:, 1]
+    c = s * y0[0] / (s * gs[0] + 1.0)
+    return y0 - gs * c, s
 
 
 def design_vector_field(arm: ArmModel, xd: Series, u: Series, *,

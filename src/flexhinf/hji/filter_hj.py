@@ -76,8 +76,11 @@ class _Blocks:
         # a constant process-noise field at degree 0, one state-dependent column above it)
         self.g1: list[tuple[np.ndarray, np.ndarray] | None] = []
         for b in g1.blocks:
-            cols = None if b is None else np.nonzero(np.any(b != 0, axis=(0, 1)))[0]
-            self.g1.append(None if cols is None or cols.size == 0
+            if b is None:
+                self.g1.append(None)
+                continue
+            cols = np.nonzero(np.any(b != 0, axis=(0, 1)))[0]
+            self.g1.append(None if cols.size == 0
                            else (cols, np.ascontiguousarray(b[:, :, cols])))
         self.p: list[np.ndarray | None] = [None]
         self.t_cache: dict[tuple[int, int], np.ndarray | None] = {}
@@ -92,12 +95,13 @@ class _Blocks:
         for a in range(1, amax + 1):
             c = j - a
             gc = self.g1[c] if c < len(self.g1) else None
-            if gc is None or self.p[a] is None:
+            pa = self.p[a]
+            if gc is None or pa is None:
                 continue
             if out is None:
                 out = np.zeros((count(self.n, j), self.r))
             cols, blk = gc
-            out[:, cols] += block_contract(self.n, blk, c, self.p[a], a, "ik,i->k")
+            out[:, cols] += block_contract(self.n, blk, c, pa, a, "ik,i->k")
         self.t_cache[key] = out
         return out
 
@@ -118,8 +122,8 @@ class _Blocks:
             f = 1.0 if 2 * a == d else 2.0
             t2 += f * block_contract(n, ta, a, tb, d - a, "k,k->")
         t2 *= 0.25 / gamma**2
-        q = self.qf.blocks[d] if d <= self.qf.order and self.qf.blocks[d] is not None \
-            else np.zeros(count(n, d))
+        qd = self.qf.blocks[d] if d <= self.qf.order else None
+        q = qd if qd is not None else np.zeros(count(n, d))
         scale = max(float(np.max(np.abs(t), initial=0.0)) for t in (t1, t2, q))
         return t1 + t2 + q, scale
 
@@ -163,8 +167,8 @@ def solve_filter_series(*, n: int, order: int, gamma: float, F2: Series, g1: Ser
     # residual of the truncated Q, degrees 2 .. k + 2
     degs = np.arange(2, k + 3)
     sizes, rels = [], []
-    for d in degs:
-        Hd, sc = H.hamiltonian(int(d), k, gamma)
+    for dg in degs:
+        Hd, sc = H.hamiltonian(int(dg), k, gamma)
         sz = float(np.max(np.abs(Hd), initial=0.0))
         sizes.append(sz)
         rels.append(sz / sc if sc > 0 else (0.0 if sz == 0 else math.inf))
@@ -179,8 +183,9 @@ def solve_filter_series(*, n: int, order: int, gamma: float, F2: Series, g1: Ser
         out = np.zeros((count(n, d), ny))
         for e, Ge in enumerate(Gb):
             a = d - e
-            if 1 <= a < len(H.p) and H.p[a] is not None:
-                block_contract(n, H.p[a], a, Ge, e, "i,ij->j", out=out)
+            pa = H.p[a] if 1 <= a < len(H.p) else None
+            if pa is not None:
+                block_contract(n, pa, a, Ge, e, "i,ij->j", out=out)
         return out
 
     for d in range(k):

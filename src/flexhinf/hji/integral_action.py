@@ -100,9 +100,10 @@ def with_integrator(problem: HJIProblem, measurement: Measurement, *, source: in
         for d, b in enumerate(hj.blocks):
             if b is None or d >= len(blocks):
                 continue
-            if blocks[d] is None:
-                blocks[d] = np.zeros((b.shape[0], n1), dtype=b.dtype)
-            blocks[d][:, n] = b
+            bd = blocks[d]
+            if bd is None:
+                bd = blocks[d] = np.zeros((b.shape[0], n1), dtype=b.dtype)
+            bd[:, n] = b
         out = [Series(n1, D, blocks, shape=(n1,)).reshape((n1, 1))]
         for c in C[1:]:
             if c.shape[1] == problem.nc:  # degree 1 in the inputs: one new (zero) column
@@ -140,9 +141,10 @@ def with_integrator(problem: HJIProblem, measurement: Measurement, *, source: in
         for d, b in enumerate(xI.blocks):
             if b is None or d >= len(blocks):
                 continue
-            if blocks[d] is None:
-                blocks[d] = np.zeros((b.shape[0], ny + 1))
-            blocks[d][:, ny] = b
+            bd = blocks[d]
+            if bd is None:
+                bd = blocks[d] = np.zeros((b.shape[0], ny + 1))
+            bd[:, ny] = b
         return Series(n1, D, blocks, shape=(ny + 1,))
 
     k21 = np.zeros((ny + 1, r1))

@@ -22,6 +22,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -30,6 +31,9 @@ from .._lazy import deferred_module
 from ..exceptions import NonFiniteError, ShapeError, SpecError
 from ..series import Series
 from ..validation import check_matrix
+
+if TYPE_CHECKING:
+    import sympy
 
 sp = deferred_module("sympy")  # SymPy is imported at first use (a .npz spec needs none)
 
@@ -83,8 +87,9 @@ def measurement_from_matrices(C2: ArrayLike, D21: ArrayLike, *,
     return Measurement(ny=ny, h2_fn=h2_fn, k21=D.copy(), names=_names(names, ny))
 
 
-def measurement_from_sympy(states: Sequence[sp.Symbol], disturbances: Sequence[sp.Symbol],
-                           h2: Sequence[sp.Expr], k21: ArrayLike, *,
+def measurement_from_sympy(states: Sequence[sympy.Symbol],
+                           disturbances: Sequence[sympy.Symbol],
+                           h2: Sequence[sympy.Expr], k21: ArrayLike, *,
                            names: Sequence[str] | None = None) -> Measurement:
     """Measurement from SymPy expressions ``h2`` (in ``states`` only) and a constant k21."""
     xs = list(states)

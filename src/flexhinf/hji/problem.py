@@ -25,13 +25,16 @@ from __future__ import annotations
 
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from ..exceptions import ShapeError, SpecError
 from ..series import Series
 from ..series.kronecker import kronecker_to_monomial
 from ..series.monomials import count, exponents, rank
+from ..series.series import Block
 from ..validation import check_matrix
 
 
@@ -96,6 +99,16 @@ def quadratic_matrix(block: np.ndarray, n: int) -> np.ndarray:
     return Q
 
 
+#: the default of :attr:`HJIProblem.control_map` / ``disturbance_map`` (a marker, compared
+#: by identity): ``__post_init__`` replaces it (or ``None``) by the identity of the right size,
+#: so the attributes are always arrays
+_IDENTITY: NDArray[np.float64] = np.zeros((0, 0))
+
+
+def _identity_marker() -> NDArray[np.float64]:
+    return _IDENTITY
+
+
 @dataclass(frozen=True, eq=False)
 class HJIProblem:
     """A nonlinear H-infinity (or, with r = 0, optimal-control) problem in Taylor form.
@@ -123,8 +136,8 @@ class HJIProblem:
     state_names: tuple[str, ...] = ()
     control_names: tuple[str, ...] = ()
     disturbance_names: tuple[str, ...] = ()
-    control_map: np.ndarray | None = None
-    disturbance_map: np.ndarray | None = None
+    control_map: NDArray[np.floating[Any]] = field(default_factory=_identity_marker)
+    disturbance_map: NDArray[np.floating[Any]] = field(default_factory=_identity_marker)
     description: str = ""
     exact_order: int | None = None
     max_order: int | None = None
@@ -139,9 +152,9 @@ class HJIProblem:
         if not self.disturbance_names:
             object.__setattr__(self, "disturbance_names",
                                tuple(f"w{i + 1}" for i in range(self.r)))
-        if self.control_map is None:
+        if self.control_map is None or self.control_map is _IDENTITY:
             object.__setattr__(self, "control_map", np.eye(self.m))
-        if self.disturbance_map is None:
+        if self.disturbance_map is None or self.disturbance_map is _IDENTITY:
             object.__setattr__(self, "disturbance_map", np.eye(self.r))
 
     @property
@@ -197,8 +210,9 @@ def _names(names: Sequence[str] | None, k: int, prefix: str) -> tuple[str, ...]:
     return names
 
 
-def from_kronecker(A: object, F: Sequence[object] = (), B: object | None = None, *,
-                   Q: object | None = None, R: object | None = None, K: object | None = None,
+def from_kronecker(A: ArrayLike, F: Sequence[ArrayLike] = (), B: ArrayLike | None = None, *,
+                   Q: ArrayLike | None = None, R: ArrayLike | None = None,
+                   K: ArrayLike | None = None,
                    state_names: Sequence[str] | None = None,
                    control_names: Sequence[str] | None = None,
                    disturbance_names: Sequence[str] | None = None,
@@ -240,7 +254,7 @@ def from_kronecker(A: object, F: Sequence[object] = (), B: object | None = None,
     nc = m + r
 
     def split_fn(D: int) -> list[Series]:
-        b0 = [None] * (D + 1)
+        b0: list[Block] = [None] * (D + 1)
         for k, blk in blocks0.items():
             if k <= D:
                 b0[k] = blk[:, :, None]
@@ -292,7 +306,8 @@ def from_joint_series(fz: Series, q: Series, n: int, m: int, r: int, *,
                       state_names=_names(state_names, n, "x"),
                       control_names=_names(control_names, m, "u"),
                       disturbance_names=_names(disturbance_names, r, "w"),
-                      control_map=control_map, description=description, max_order=fz.order)
+                      control_map=_IDENTITY if control_map is None else control_map,
+                      description=description, max_order=fz.order)
 
 
 def from_function(fun: Callable[[Series], Series], n: int, m: int, r: int, *,
@@ -333,5 +348,6 @@ def from_function(fun: Callable[[Series], Series], n: int, m: int, r: int, *,
                       state_names=_names(state_names, n, "x"),
                       control_names=_names(control_names, m, "u"),
                       disturbance_names=_names(disturbance_names, r, "w"),
-                      control_map=control_map, disturbance_map=disturbance_map,
+                      control_map=_IDENTITY if control_map is None else control_map,
+                      disturbance_map=_IDENTITY if disturbance_map is None else disturbance_map,
                       description=description)

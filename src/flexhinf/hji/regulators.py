@@ -41,8 +41,10 @@ from __future__ import annotations
 import math
 import warnings
 from dataclasses import dataclass, field
+from typing import Literal, get_args
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..exceptions import (
     ArgumentError,
@@ -64,8 +66,14 @@ from .lie import LieSolver
 from .problem import HJIProblem, from_function
 from .solver import HJIResult, compose_dynamics, solve_hji
 
-DISTURBANCES = ("parametric", "additive", "both")
-METHODS = ("augmented", "constrained")
+#: how the disturbance enters the Ch. 5 / Ch. 7 design (``disturbance=``)
+DisturbanceModel = Literal["parametric", "additive", "both"]
+#: the Ch. 5 constructions (``method=``)
+Method = Literal["augmented", "constrained"]
+#: which chapter's regulator a :class:`Regulator` is
+Chapter = Literal["ch5", "ch7"]
+DISTURBANCES: tuple[DisturbanceModel, ...] = get_args(DisturbanceModel)
+METHODS: tuple[Method, ...] = get_args(Method)
 PARAMETRIC_NAMES = ("w_payload", "w_hub", "w_struct", "w_coulomb")
 
 
@@ -102,8 +110,8 @@ class Regulator:
         Method-specific data (lambda series, c'Pi c, gamma_v, modal model, ...).
     """
 
-    chapter: str
-    method: str
+    chapter: Chapter
+    method: Method
     order: int
     gamma: float
     coordinates: tuple[str, ...]
@@ -141,26 +149,26 @@ class Regulator:
         """Rows of the full design / modal coordinate vector that form the measurement."""
         return tuple(range(len(self.coordinates) - 1))
 
-    def u(self, s: object) -> float:
+    def u(self, s: ArrayLike) -> float:
         """Control torque [N m] at one augmented state s."""
         return float(self.control(s)[0])
 
     __call__ = u
 
-    def u_batch(self, S: object) -> np.ndarray:
+    def u_batch(self, S: ArrayLike) -> np.ndarray:
         """Control torques (N,) at augmented states S (N, len(s))."""
         return self.control.batch(S)[:, 0]
 
-    def error(self, x_phys: object, y_ref: float = 0.0) -> np.ndarray | float:
+    def error(self, x_phys: ArrayLike, y_ref: float = 0.0) -> np.ndarray | float:
         """Integrator input e = y - y_ref (tip position [rad], single state or batch)."""
         return self.arm.tip(x_phys, unit="rad") - y_ref
 
-    def state(self, x_phys: object, xi: float, y_ref: float = 0.0) -> np.ndarray:
+    def state(self, x_phys: ArrayLike, xi: float, y_ref: float = 0.0) -> np.ndarray:
         """Augmented state s from the physical arm state (2.10) and the integrator."""
         return self.states(as_float_array("x_phys", x_phys)[None, :], np.array([xi]),
                            y_ref)[0]
 
-    def states(self, X: object, Xi: object, y_ref: float | np.ndarray = 0.0) -> np.ndarray:
+    def states(self, X: ArrayLike, Xi: ArrayLike, y_ref: float | np.ndarray = 0.0) -> np.ndarray:
         """Batched :meth:`state`: X (N, n_phys), Xi (N,)."""
         X = np.atleast_2d(as_float_array("X", X))
         Xi = as_float_array("Xi", Xi).reshape(-1)
@@ -223,7 +231,7 @@ def _gamma_opt(problem: HJIProblem) -> float:
 
 # ---------------------------------------------------------------------- Chapter 5
 def ch5_problem(arm: ArmModel | None = None, *, weight: float = 1.0, xi_weight: float = 1.0,
-                disturbance: str = "parametric", friction: bool | None = None,
+                disturbance: DisturbanceModel = "parametric", friction: bool | None = None,
                 integrator: bool = True) -> HJIProblem:
     """The Ch. 5 design problem (5.1)-(5.14) in design coordinates (5.3).
 
@@ -309,9 +317,10 @@ def constrained_law(problem: HJIProblem, res: HJIResult, *, k: float = 1.0,
         for j in range(1, d):
             gb = gl.blocks[j - 1]
             fb_deg = d - j + 1
-            if gb is None or Fcl.blocks[fb_deg] is None:
+            fb = Fcl.blocks[fb_deg]
+            if gb is None or fb is None:
                 continue
-            rhs = rhs - block_contract(n, gb, j - 1, Fcl.blocks[fb_deg], fb_deg, "k,k->")
+            rhs = rhs - block_contract(n, gb, j - 1, fb, fb_deg, "k,k->")
         blk, _ = lie.solve(rhs, d)
         lam_blocks[d] = blk
         lam = Series(n, K, lam_blocks, shape=())
@@ -334,8 +343,8 @@ def constrained_law(problem: HJIProblem, res: HJIResult, *, k: float = 1.0,
 
 
 def ch5_regulator(arm: ArmModel | None = None, *, order: int, gamma: float,
-                  weight: float = 1.0, xi_weight: float = 1.0, method: str = "augmented",
-                  disturbance: str = "parametric", friction: bool | None = None,
+                  weight: float = 1.0, xi_weight: float = 1.0, method: Method = "augmented",
+                  disturbance: DisturbanceModel = "parametric", friction: bool | None = None,
                   k: float = 1.0) -> Regulator:
     """Ch. 5 nonlinear H-infinity set-point regulator (orders 1..5 as in the thesis).
 
@@ -396,7 +405,7 @@ def ch5_regulator(arm: ArmModel | None = None, *, order: int, gamma: float,
     uW, lam, cPc, G = constrained_law(prob, res, k=k)
     e, c = uW.to_monomials()
     names = prob.state_names + ("xi",)
-    cm = PolyMap(e, c, names)
+    cm = PolyMap(exponents=e, coefficients=c, names=names)
     lin = uW.block(1)[:, 0].copy()
     F, Gm, _, _ = prob.linearization()
     n = prob.n
@@ -419,7 +428,7 @@ def ch5_regulator(arm: ArmModel | None = None, *, order: int, gamma: float,
 
 
 def ch5_gamma_opt(arm: ArmModel | None = None, *, weight: float = 1.0,
-                  xi_weight: float | None = None, disturbance: str = "additive",
+                  xi_weight: float | None = None, disturbance: DisturbanceModel = "additive",
                   friction: bool | None = None) -> float:
     """Optimal linear attenuation level gamma_opt of the Ch. 5 augmented design.
 
@@ -456,7 +465,8 @@ class WellPosedness:
 
 
 def ch5_well_posedness(arm: ArmModel | None = None, *, weights: tuple[float, ...] = (1, 5, 10),
-                       gammas: tuple[float, ...] = (3, 10), disturbance: str = "parametric",
+                       gammas: tuple[float, ...] = (3, 10),
+                       disturbance: DisturbanceModel = "parametric",
                        friction: bool | None = None, xi_weight: float = 1.0
                        ) -> list[WellPosedness]:
     """Check the Ch. 5 settings of Figs. 5.4-5.5 at the linear level, for the printed
@@ -477,22 +487,26 @@ def ch5_well_posedness(arm: ArmModel | None = None, *, weights: tuple[float, ...
         ga = _gamma_opt(aug)
         gp = _gamma_opt(plant)
         for g in gammas:
-            rows.append(WellPosedness("printed (5.11) z = [e, u]", rho, g, False, None,
-                                      pr or "detectable"))
+            rows.append(WellPosedness(formulation="printed (5.11) z = [e, u]", weight=rho, gamma=g,
+                                      feasible=False, gamma_opt=None,
+                                      reason=pr or "detectable"))
             rows.append(WellPosedness(
-                f"augmented z = [e; {xi_weight:g} xi; u]", rho, g, g > ga, ga,
-                "gamma above the optimum" if g > ga else
+                formulation=f"augmented z = [e; {xi_weight:g} xi; u]", weight=rho, gamma=g,
+                feasible=g > ga, gamma_opt=ga,
+                reason="gamma above the optimum" if g > ga else
                 f"gamma <= gamma_opt = {ga:.4g}"))
             if g > gp:
                 r1 = solve_hji(plant, gamma=g, order=1, residual=False)
                 _, _, cPc, _ = constrained_law(plant, r1)
-                rows.append(WellPosedness("constrained 5.5.1 (W = V + |xi - lambda|^2)", rho,
-                                          g, cPc < 0, gp,
-                                          f"c'(KK'/gamma^2 - GG')c = {cPc:.4g}"))
+                rows.append(WellPosedness(
+                    formulation="constrained 5.5.1 (W = V + |xi - lambda|^2)", weight=rho,
+                    gamma=g, feasible=cPc < 0, gamma_opt=gp,
+                    reason=f"c'(KK'/gamma^2 - GG')c = {cPc:.4g}"))
             else:
-                rows.append(WellPosedness("constrained 5.5.1 (W = V + |xi - lambda|^2)", rho,
-                                          g, False, gp, f"gamma <= gamma_opt = {gp:.4g} of "
-                                                        f"the plant"))
+                rows.append(WellPosedness(
+                    formulation="constrained 5.5.1 (W = V + |xi - lambda|^2)", weight=rho,
+                    gamma=g, feasible=False, gamma_opt=gp,
+                    reason=f"gamma <= gamma_opt = {gp:.4g} of the plant"))
     return rows
 
 
