@@ -233,3 +233,22 @@ def test_bad_partition_and_types():
         hinf_output_feedback(control.ss(A, B, C, D, 0.1), 1, 1)
     with pytest.raises(ArgumentError, match="expected"):
         hinf_output_feedback("plant.mat", 1, 1)
+
+
+def test_closed_loop_eigs_complex_dtype_even_when_all_real():
+    # scalar plant x' = -x + w + u, z = [x; u], y = x + w: the closed loop of the central
+    # controller has only real poles; closed_loop_eigs is documented complex (NumPy's eigvals
+    # returns float64 then, which the result used to pass on).  Reference: the closed loop
+    # built by hand from the lower LFT (D22 = 0: [[A + B2 Dk C2, B2 Ck], [Bk C2, Ak]]).
+    A = np.array([[-1.0]])
+    B = np.array([[1.0, 1.0]])
+    C = np.array([[1.0], [0.0], [1.0]])
+    D = np.array([[0.0, 0.0], [0.0, 1.0], [1.0, 0.0]])
+    r = hinf_output_feedback((A, B, C, D), 1, 1)
+    B2, C2 = B[:, 1:], C[2:]
+    Acl = np.block([[A + B2 @ r.D @ C2, B2 @ r.C], [r.B @ C2, r.A]])
+    ref = np.sort(np.linalg.eigvals(Acl).real)
+    assert np.all(np.linalg.eigvals(Acl).imag == 0)  # the case this test is about
+    assert r.closed_loop_eigs.dtype == np.complex128
+    np.testing.assert_allclose(np.sort(r.closed_loop_eigs.real), ref, rtol=1e-12)
+    np.testing.assert_array_equal(r.closed_loop_eigs.imag, 0.0)
