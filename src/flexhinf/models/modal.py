@@ -108,7 +108,7 @@ class ModalModel:
     zeta: NDArray[np.float64]
     alpha: float
     tip_coefficients: NDArray[np.float64]
-    unit: str
+    unit: TipUnit
     block_residual: float
 
     @property

@@ -25,7 +25,7 @@ from numpy.typing import ArrayLike, NDArray
 from ..exceptions import ArgumentError, ShapeError
 from ..validation import as_float_array
 from .arm import ArmModel
-from .modal import modal_model
+from .modal import TipUnit, modal_model
 
 #: the four uncertain parameters of Sec. 5.6.1, in the order of w
 UNCERTAIN_PARAMETERS = ("payload_mass", "hub_viscous_friction", "structural_damping",
@@ -122,9 +122,9 @@ class DeltaAB:
 
 
 def delta_ab(uarm: UncertainArm, w: Sequence[float] | NDArray[np.float64], i: int, *,
-             unit: str = "rad") -> DeltaAB:
+             unit: TipUnit = "rad") -> DeltaAB:
     """Delta_AB of (6.40) for deviation ``w`` and first unmodeled mode ``i``."""
-    nominal = modal_model(uarm.arm, unit=unit)  # type: ignore[arg-type]
+    nominal = modal_model(uarm.arm, unit=unit)
     nominal.split(i)  # validates i
     Ap, Bp = uarm.model_at(w).linearization()
     T = nominal.T
