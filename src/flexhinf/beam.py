@@ -30,13 +30,14 @@ from functools import lru_cache
 
 import numpy as np
 from numpy.polynomial.legendre import leggauss
+from numpy.typing import ArrayLike, NDArray
 from scipy.optimize import brentq
 
 from .exceptions import ArgumentError
 from .params import MAX_MODES, ArmParameters
 
 
-def frequency_determinant(beta: float | np.ndarray, mu: float, j: float) -> np.ndarray:
+def frequency_determinant(beta: ArrayLike, mu: float, j: float) -> NDArray[np.float64]:
     """Scaled frequency determinant; zero exactly at the admissible beta (vectorised).
 
     Parameters
@@ -50,7 +51,7 @@ def frequency_determinant(beta: float | np.ndarray, mu: float, j: float) -> np.n
     return np.linalg.det(_boundary_matrix(b, mu, j))
 
 
-def _basis(b: np.ndarray, x: np.ndarray, k: int) -> np.ndarray:
+def _basis(b: NDArray[np.float64], x: NDArray[np.float64], k: int) -> NDArray[np.float64]:
     """k-th xi-derivative of the 4 basis functions at x (broadcast); shape (..., 4)."""
     bx = b * x
     s, c = np.sin(bx), np.cos(bx)
@@ -59,7 +60,8 @@ def _basis(b: np.ndarray, x: np.ndarray, k: int) -> np.ndarray:
     return np.stack((trig[0], trig[1], (-1.0) ** k * e0, e1), axis=-1) * (b**k)[..., None]
 
 
-def _evaluate(beta: np.ndarray, coef: np.ndarray, xi: np.ndarray, k: int) -> np.ndarray:
+def _evaluate(beta: NDArray[np.float64], coef: NDArray[np.float64], xi: NDArray[np.float64],
+              k: int) -> NDArray[np.float64]:
     """phi_i^(k)(xi) for coefficient rows ``coef`` (m, 4); shape (m,) + xi.shape."""
     x = np.asarray(xi, dtype=float)
     b = beta.reshape((-1,) + (1,) * x.ndim)
@@ -68,7 +70,7 @@ def _evaluate(beta: np.ndarray, coef: np.ndarray, xi: np.ndarray, k: int) -> np.
     return np.sum(basis * c, axis=-1)
 
 
-def _boundary_matrix(b: np.ndarray, mu: float, j: float) -> np.ndarray:
+def _boundary_matrix(b: NDArray[np.float64], mu: float, j: float) -> NDArray[np.float64]:
     b = np.asarray(b, dtype=float)
     one, zero = np.ones_like(b), np.zeros_like(b)
     e = np.exp(-b)
@@ -81,7 +83,7 @@ def _boundary_matrix(b: np.ndarray, mu: float, j: float) -> np.ndarray:
 
 
 @lru_cache(maxsize=256)
-def frequency_roots(m: int, mu: float, j: float) -> np.ndarray:
+def frequency_roots(m: int, mu: float, j: float) -> NDArray[np.float64]:
     """First ``m`` positive roots beta_1 < ... < beta_m of the frequency equation.
 
     The scaled determinant is sampled on a grid of spacing pi/64 (consecutive roots are
@@ -136,24 +138,24 @@ class ModeSet:
         Payload ratios used in the boundary conditions.
     """
 
-    beta: np.ndarray
-    omega: np.ndarray
-    phi_tip: np.ndarray
-    dphi_tip: np.ndarray
-    gram: np.ndarray
-    sigma: np.ndarray
-    k: np.ndarray
-    modal_mass: np.ndarray
+    beta: NDArray[np.float64]
+    omega: NDArray[np.float64]
+    phi_tip: NDArray[np.float64]
+    dphi_tip: NDArray[np.float64]
+    gram: NDArray[np.float64]
+    sigma: NDArray[np.float64]
+    k: NDArray[np.float64]
+    modal_mass: NDArray[np.float64]
     mu: float
     j: float
-    _coef: np.ndarray  # (m, 4) basis coefficients, normalised
+    _coef: NDArray[np.float64]  # (m, 4) basis coefficients, normalised
 
     @property
     def m(self) -> int:
         """Number of modes."""
         return int(self.beta.size)
 
-    def shape(self, xi: float | np.ndarray, derivative: int = 0) -> np.ndarray:
+    def shape(self, xi: ArrayLike, derivative: int = 0) -> NDArray[np.float64]:
         """phi_i^(derivative)(xi) for every mode; shape (m,) + shape(xi).
 
         Derivatives are with respect to xi (0..4).
@@ -166,7 +168,7 @@ class ModeSet:
         return _evaluate(self.beta, self._coef, x, derivative)
 
 
-def _quadrature(beta_max: float) -> tuple[np.ndarray, np.ndarray]:
+def _quadrature(beta_max: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     n = int(64 + 4 * np.ceil(beta_max))
     x, w = leggauss(n)
     return 0.5 * (x + 1.0), 0.5 * w
