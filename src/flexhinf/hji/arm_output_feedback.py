@@ -31,6 +31,7 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING, Literal
 
 import numpy as np
+from numpy.typing import NDArray
 
 from ..exceptions import ArgumentError
 from ..models.arm import ArmModel
@@ -87,11 +88,11 @@ class ArmObserverDesign:
     controller: ObserverController
     arm: ArmModel
     coordinates: Literal["modal", "design"]
-    T: np.ndarray | None
+    T: NDArray[np.float64] | None
     sensors: SensorSet
-    C: np.ndarray
-    noise: np.ndarray
-    reference_gain: np.ndarray
+    C: NDArray[np.float64]
+    noise: NDArray[np.float64]
+    reference_gain: NDArray[np.float64]
     gamma_opt: float
     problem: HJIProblem
     measurement: Measurement
@@ -153,7 +154,7 @@ def arm_observer_problem(arm: ArmModel | None = None, *, sensors: Sequence[objec
         out = [f0.reshape((n, 1))]
         if Dg >= 1:
             g = g2.truncate(Dg - 1)
-            blocks: list[np.ndarray | None] = []
+            blocks: list[NDArray[np.float64] | None] = []
             for d, b in enumerate(g.blocks):
                 if b is None and d > 0:
                     blocks.append(None)
@@ -313,7 +314,7 @@ def ch5_observer_problem(arm: ArmModel | None = None, *,
     return prob, meas, info
 
 
-def _noise(sens: SensorSet, noise: Sequence[float] | None, ny: int) -> np.ndarray:
+def _noise(sens: SensorSet, noise: Sequence[float] | None, ny: int) -> NDArray[np.float64]:
     if noise is None:
         return np.where(sens.noise > 0, sens.noise, DEFAULT_NOISE)
     sig = np.asarray(noise, dtype=float)
@@ -323,7 +324,7 @@ def _noise(sens: SensorSet, noise: Sequence[float] | None, ny: int) -> np.ndarra
     return sig
 
 
-def _linear_gamma_opt(prob: HJIProblem, meas: Measurement, C: np.ndarray) -> float:
+def _linear_gamma_opt(prob: HJIProblem, meas: Measurement, C: NDArray[np.float64]) -> float:
     """Output-feedback optimum of the linearisation (z = [rho e; u]), to 1e-4 relative."""
     from ..linear.output_feedback import output_feedback_gamma
 

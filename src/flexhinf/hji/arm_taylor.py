@@ -32,6 +32,7 @@ inherit that radius.
 from __future__ import annotations
 
 import numpy as np
+from numpy.typing import NDArray
 
 from ..models.arm import ArmModel
 from ..series import Series, jets
@@ -42,7 +43,7 @@ def concat(items: list[Series]) -> Series:
     return Series.concat(items)
 
 
-def _row(v: Series, c: np.ndarray) -> Series:
+def _row(v: Series, c: NDArray[np.float64]) -> Series:
     """c . v for a constant vector c and a vector series v."""
     return v.map_components(np.asarray(c, dtype=float)[None, :])[0]
 

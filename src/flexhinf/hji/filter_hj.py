@@ -22,6 +22,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import NDArray
 
 from ..series import Series
 from ..series.monomials import count
@@ -53,9 +54,9 @@ class FilterSeries:
 
     value: Series
     gain: Series
-    residual_degrees: np.ndarray
-    residual_size: np.ndarray
-    residual_relative: np.ndarray
+    residual_degrees: NDArray[np.intp]
+    residual_size: NDArray[np.float64]
+    residual_relative: NDArray[np.float64]
     identity_residual: float
     resonance_margin: float
     imag_residue: float
@@ -74,7 +75,7 @@ class _Blocks:
         self.r = g1.shape[1]
         # per degree, only the disturbance columns that are non-zero there (e.g. the arm:
         # a constant process-noise field at degree 0, one state-dependent column above it)
-        self.g1: list[tuple[np.ndarray, np.ndarray] | None] = []
+        self.g1: list[tuple[NDArray[np.intp], NDArray[np.float64]] | None] = []
         for b in g1.blocks:
             if b is None:
                 self.g1.append(None)
@@ -82,10 +83,10 @@ class _Blocks:
             cols = np.nonzero(np.any(b != 0, axis=(0, 1)))[0]
             self.g1.append(None if cols.size == 0
                            else (cols, np.ascontiguousarray(b[:, :, cols])))
-        self.p: list[np.ndarray | None] = [None]
-        self.t_cache: dict[tuple[int, int], np.ndarray | None] = {}
+        self.p: list[NDArray[np.float64] | None] = [None]
+        self.t_cache: dict[tuple[int, int], NDArray[np.float64] | None] = {}
 
-    def t(self, j: int, pmax: int) -> np.ndarray | None:
+    def t(self, j: int, pmax: int) -> NDArray[np.float64] | None:
         """Degree-j block of g1' p with p up to degree pmax."""
         amax = min(j, pmax, len(self.p) - 1)
         key = (j, amax)
@@ -105,7 +106,7 @@ class _Blocks:
         self.t_cache[key] = out
         return out
 
-    def hamiltonian(self, d: int, pmax: int, gamma: float) -> tuple[np.ndarray, float]:
+    def hamiltonian(self, d: int, pmax: int, gamma: float) -> tuple[NDArray[np.float64], float]:
         """Degree-d block of H2 with p up to degree pmax, and the largest term there."""
         n = self.n
         t1 = np.zeros(count(n, d))
@@ -129,7 +130,7 @@ class _Blocks:
 
 
 def solve_filter_series(*, n: int, order: int, gamma: float, F2: Series, g1: Series,
-                        qf: Series, h2: Series, PQ: np.ndarray, Aq: np.ndarray,
+                        qf: Series, h2: Series, PQ: NDArray[np.float64], Aq: NDArray[np.float64],
                         resonance_rtol: float = 1e-9) -> FilterSeries:
     """Solve H2 = 0 for Q to degree ``order + 1`` and G~ to degree ``order - 1``.
 
@@ -154,7 +155,7 @@ def solve_filter_series(*, n: int, order: int, gamma: float, F2: Series, g1: Ser
     for d in range(3, k + 2):
         margin = min(margin, lie.check(d))
     H = _Blocks(n, F2, g1, qf)
-    Qb: list[np.ndarray | None] = [None, None, quadratic_block(PQ)]
+    Qb: list[NDArray[np.float64] | None] = [None, None, quadratic_block(PQ)]
     H.p.append(2.0 * PQ)
     imag_max = 0.0
     for m in range(3, k + 2):
@@ -176,9 +177,9 @@ def solve_filter_series(*, n: int, order: int, gamma: float, F2: Series, g1: Ser
     ny = h2.shape[0]
     PQinv = np.linalg.inv(PQ)
     g2 = gamma**2
-    Gb: list[np.ndarray] = []
+    Gb: list[NDArray[np.float64]] = []
 
-    def pG(d: int) -> np.ndarray:
+    def pG(d: int) -> NDArray[np.float64]:
         """Degree-d block of p' G with the G blocks known so far."""
         out = np.zeros((count(n, d), ny))
         for e, Ge in enumerate(Gb):
@@ -204,6 +205,6 @@ def solve_filter_series(*, n: int, order: int, gamma: float, F2: Series, g1: Ser
                         imag_residue=imag_max)
 
 
-def _block(s: Series, d: int, ny: int, n: int) -> np.ndarray:
+def _block(s: Series, d: int, ny: int, n: int) -> NDArray[np.float64]:
     b = s.blocks[d] if d <= s.order else None
     return np.zeros((count(n, d), ny)) if b is None else b

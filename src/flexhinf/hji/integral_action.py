@@ -25,6 +25,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import NDArray
 
 from ..exceptions import ArgumentError
 from ..series import Series
@@ -41,7 +42,7 @@ def _pad(S: Series, n_new: int, rows: int, cols: int | None) -> Series:
     variables (the old ones first) and pad the component axes with zeros to
     ``(rows, cols)``."""
     E = S.embed(n_new, list(range(S.nvars)))
-    blocks: list[np.ndarray | None] = []
+    blocks: list[NDArray[np.float64] | None] = []
     for b in E.blocks:
         if b is None:
             blocks.append(None)
@@ -174,7 +175,8 @@ class IntegralObserverController:
     observer: ObserverController
     source: int
 
-    def polynomials(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    def polynomials(self) -> tuple[NDArray[np.int64], NDArray[np.float64], NDArray[np.int64],
+                                   NDArray[np.float64]]:
         """``(F_exps (K1, n + 2 + ny), F_coefs (K1, n + 2), H_exps (K2, n + 2), H_coefs)``
         over the variables ``(xi, x_I, y)`` (the contract of
         :meth:`ObserverController.polynomials`: controller states first)."""

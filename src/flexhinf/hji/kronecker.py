@@ -25,6 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg as sla
 from numba import njit
+from numpy.typing import NDArray
 
 from ..exceptions import ArgumentError
 from ..series.monomials import count, rank
@@ -62,7 +63,7 @@ def _kron_sum_triangular(T, r, k, out):
         out[I] = acc / lam
 
 
-def _orbit_ids(n: int, k: int) -> np.ndarray:
+def _orbit_ids(n: int, k: int) -> NDArray[np.int64]:
     """Monomial rank of the multiset of each Kronecker index of x^(k)."""
     cols = np.arange(n**k)
     digits = np.unravel_index(cols, (n,) * k)
@@ -72,7 +73,8 @@ def _orbit_ids(n: int, k: int) -> np.ndarray:
     return rank(cnt)
 
 
-def symmetrize(v: np.ndarray, n: int, k: int, ids: np.ndarray | None = None) -> np.ndarray:
+def symmetrize(v: NDArray[np.float64], n: int, k: int,
+               ids: NDArray[np.int64] | None = None) -> NDArray[np.float64]:
     """Symmetric representative of the polynomial ``v' x^(k)`` (average over orbits)."""
     ids = _orbit_ids(n, k) if ids is None else ids
     N = count(n, k)
@@ -85,13 +87,15 @@ def symmetrize(v: np.ndarray, n: int, k: int, ids: np.ndarray | None = None) -> 
     return out
 
 
-def to_monomial(v: np.ndarray, n: int, k: int, ids: np.ndarray | None = None) -> np.ndarray:
+def to_monomial(v: NDArray[np.float64], n: int, k: int,
+                ids: NDArray[np.int64] | None = None) -> NDArray[np.float64]:
     """Monomial coefficients (N_k(n),) of ``v' x^(k)``."""
     ids = _orbit_ids(n, k) if ids is None else ids
-    return np.bincount(ids, weights=v, minlength=count(n, k))
+    return np.asarray(np.bincount(ids, weights=v, minlength=count(n, k)), dtype=np.float64)
 
 
-def _mode_transform(v: np.ndarray, M: np.ndarray, n: int, k: int) -> np.ndarray:
+def _mode_transform(v: NDArray[np.float64], M: NDArray[np.float64], n: int,
+                    k: int) -> NDArray[np.float64]:
     """(M (x) M (x) ... (x) M) v for a k-way tensor v (row-major)."""
     t = v.reshape((n,) * k)
     for _ in range(k):
@@ -111,7 +115,7 @@ class KroneckerResult:
     v: dict
     U: dict
     W: dict
-    P: np.ndarray
+    P: NDArray[np.float64]
     timings: dict
 
     def value_monomials(self, n: int) -> dict:
@@ -129,9 +133,10 @@ class KroneckerResult:
                 if Wj.shape[0] else np.zeros((count(n, j), 0)) for j, Wj in self.W.items()}
 
 
-def solve_kronecker(A: np.ndarray, F: Sequence[np.ndarray], B: np.ndarray, *,
-                    Q: np.ndarray | None = None, R: np.ndarray | None = None,
-                    K: np.ndarray | None = None, gamma: float = math.inf,
+def solve_kronecker(A: NDArray[np.float64], F: Sequence[NDArray[np.float64]],
+                    B: NDArray[np.float64], *,
+                    Q: NDArray[np.float64] | None = None, R: NDArray[np.float64] | None = None,
+                    K: NDArray[np.float64] | None = None, gamma: float = math.inf,
                     degree: int) -> KroneckerResult:
     """Kronecker-form power-series solution, V to degree ``degree`` (u, w to degree-1)."""
     t_all = time.perf_counter()

@@ -22,6 +22,7 @@ numerically zero.
 from __future__ import annotations
 
 import numpy as np
+from numpy.typing import NDArray
 
 from ..exceptions import ResonanceError
 from ..linear.dense import schur_complex
@@ -42,7 +43,7 @@ class LieSolver:
         ``ResonanceError`` when ``min |lambda_beta| <= resonance_rtol * d * max|lambda_i|``.
     """
 
-    def __init__(self, F: np.ndarray, *, resonance_rtol: float = 1e-9):
+    def __init__(self, F: NDArray[np.float64], *, resonance_rtol: float = 1e-9):
         F = as_float_array("F", F)
         self.n = F.shape[0]
         T, Z = schur_complex(F)
@@ -78,7 +79,7 @@ class LieSolver:
                 f"{np.array2string(self.eigs, precision=4)}")
         return m
 
-    def solve(self, rhs: np.ndarray, d: int) -> tuple[np.ndarray, float]:
+    def solve(self, rhs: NDArray[np.float64], d: int) -> tuple[NDArray[np.float64], float]:
         """V (degree-d block, real) with ``grad V . F x = rhs``; returns (V, max |imag part|).
 
         The imaginary part left by the complex transformation is a round-off diagnostic.

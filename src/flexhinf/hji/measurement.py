@@ -25,7 +25,7 @@ from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
 import numpy as np
-from numpy.typing import ArrayLike
+from numpy.typing import ArrayLike, NDArray
 
 from .._lazy import deferred_module
 from ..exceptions import NonFiniteError, ShapeError, SpecError
@@ -59,7 +59,7 @@ class Measurement:
 
     ny: int
     h2_fn: Callable[[int], Series] = field(repr=False)
-    k21: np.ndarray
+    k21: NDArray[np.float64]
     names: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:

@@ -11,13 +11,13 @@ physical coordinates; the configuration offset ``theta0`` expands about a set-po
 from __future__ import annotations
 
 import numpy as np
-from numpy.typing import ArrayLike
+from numpy.typing import ArrayLike, NDArray
 
 from ..models.multilink import MultiLinkModel
 from ..series import Series, jets
 
 
-def _outer(a: Series, b: np.ndarray, n: int) -> Series:
+def _outer(a: Series, b: NDArray[np.float64], n: int) -> Series:
     """Series vector a (n,) times constant vector b: a_i b_j."""
     return a.reshape((n, 1)).scale(np.asarray(b)[None, :])
 

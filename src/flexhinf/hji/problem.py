@@ -49,7 +49,7 @@ def split_joint(fz: Series, n: int, nc: int) -> list[Series]:
     if fz.nvars != nz:
         raise ValueError(f"joint series has {fz.nvars} variables, expected {nz}")
     comp = fz.shape
-    blocks: list[list[np.ndarray | None]] = [[None] * (D - b + 1) for b in range(D + 1)]
+    blocks: list[list[NDArray[np.float64] | None]] = [[None] * (D - b + 1) for b in range(D + 1)]
     for dz in range(D + 1):
         B = fz.blocks[dz]
         if B is None:
@@ -74,7 +74,7 @@ def split_joint(fz: Series, n: int, nc: int) -> list[Series]:
     return out
 
 
-def quadratic_block(Q: np.ndarray) -> np.ndarray:
+def quadratic_block(Q: NDArray[np.float64]) -> NDArray[np.float64]:
     """Degree-2 block of x'Qx (Q symmetrised)."""
     n = Q.shape[0]
     Qs = 0.5 * (Q + Q.T)
@@ -86,7 +86,7 @@ def quadratic_block(Q: np.ndarray) -> np.ndarray:
     return out
 
 
-def quadratic_matrix(block: np.ndarray, n: int) -> np.ndarray:
+def quadratic_matrix(block: NDArray[np.float64], n: int) -> NDArray[np.float64]:
     """Inverse of :func:`quadratic_block`: symmetric Q with x'Qx."""
     E = exponents(n, 2).astype(np.int64)
     Q = np.zeros((n, n))
@@ -186,7 +186,8 @@ class HJIProblem:
             self._cache[("cost", D)] = hit
         return hit
 
-    def linearization(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    def linearization(self) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64],
+                                     NDArray[np.float64]]:
         """(F, G, K, Q): f ~ F x + G u~ + K w~, q ~ x'Qx (in the weighted inputs)."""
         C = self.split(1)
         n = self.n
@@ -272,7 +273,7 @@ def from_kronecker(A: ArrayLike, F: Sequence[ArrayLike] = (), B: ArrayLike | Non
                       control_map=Tu, description=description, exact_order=top)
 
 
-def _quadratic_cost(n: int, Qm: np.ndarray):
+def _quadratic_cost(n: int, Qm: NDArray[np.float64]):
     """The running cost x'Qx as a series builder ``D -> Series`` (truncated at degree D)."""
     qb = quadratic_block(Qm)
 
@@ -286,7 +287,7 @@ def from_joint_series(fz: Series, q: Series, n: int, m: int, r: int, *,
                       state_names: Sequence[str] | None = None,
                       control_names: Sequence[str] | None = None,
                       disturbance_names: Sequence[str] | None = None,
-                      control_map: np.ndarray | None = None,
+                      control_map: NDArray[np.float64] | None = None,
                       description: str = "") -> HJIProblem:
     """Problem from fixed-order Taylor series: ``fz`` in (x, u, w) (components (n,)) and the
     running cost ``q`` in x.  Orders above ``fz.order - 1`` cannot be solved with residual."""
@@ -311,12 +312,12 @@ def from_joint_series(fz: Series, q: Series, n: int, m: int, r: int, *,
 
 
 def from_function(fun: Callable[[Series], Series], n: int, m: int, r: int, *,
-                  cost: Callable[[Series], Series] | np.ndarray,
+                  cost: Callable[[Series], Series] | NDArray[np.float64],
                   state_names: Sequence[str] | None = None,
                   control_names: Sequence[str] | None = None,
                   disturbance_names: Sequence[str] | None = None,
-                  control_map: np.ndarray | None = None,
-                  disturbance_map: np.ndarray | None = None,
+                  control_map: NDArray[np.float64] | None = None,
+                  disturbance_map: NDArray[np.float64] | None = None,
                   description: str = "") -> HJIProblem:
     """Problem from a function evaluated on truncated series (jets).
 

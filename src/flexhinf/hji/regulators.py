@@ -44,7 +44,7 @@ from dataclasses import dataclass, field
 from typing import Literal, get_args
 
 import numpy as np
-from numpy.typing import ArrayLike
+from numpy.typing import ArrayLike, NDArray
 
 from ..exceptions import (
     ArgumentError,
@@ -116,8 +116,8 @@ class Regulator:
     gamma: float
     coordinates: tuple[str, ...]
     control: PolyMap
-    linear_gain: np.ndarray
-    closed_loop_eigs: np.ndarray
+    linear_gain: NDArray[np.float64]
+    closed_loop_eigs: NDArray[np.complex128]
     gamma_opt: float
     hji: HJIResult
     arm: ArmModel
@@ -130,7 +130,7 @@ class Regulator:
         return len(self.coordinates) - 1
 
     @property
-    def internal_model(self) -> tuple[np.ndarray, np.ndarray]:
+    def internal_model(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """``(F, G)`` of the controller state: ``xi' = F xi + G e`` (an integrator: 0, 1)."""
         return np.zeros((1, 1)), np.ones((1, 1))
 
@@ -155,20 +155,21 @@ class Regulator:
 
     __call__ = u
 
-    def u_batch(self, S: ArrayLike) -> np.ndarray:
+    def u_batch(self, S: ArrayLike) -> NDArray[np.float64]:
         """Control torques (N,) at augmented states S (N, len(s))."""
         return self.control.batch(S)[:, 0]
 
-    def error(self, x_phys: ArrayLike, y_ref: float = 0.0) -> np.ndarray | float:
+    def error(self, x_phys: ArrayLike, y_ref: float = 0.0) -> NDArray[np.float64] | float:
         """Integrator input e = y - y_ref (tip position [rad], single state or batch)."""
         return self.arm.tip(x_phys, unit="rad") - y_ref
 
-    def state(self, x_phys: ArrayLike, xi: float, y_ref: float = 0.0) -> np.ndarray:
+    def state(self, x_phys: ArrayLike, xi: float, y_ref: float = 0.0) -> NDArray[np.float64]:
         """Augmented state s from the physical arm state (2.10) and the integrator."""
         return self.states(as_float_array("x_phys", x_phys)[None, :], np.array([xi]),
                            y_ref)[0]
 
-    def states(self, X: ArrayLike, Xi: ArrayLike, y_ref: float | np.ndarray = 0.0) -> np.ndarray:
+    def states(self, X: ArrayLike, Xi: ArrayLike,
+               y_ref: float | NDArray[np.float64] = 0.0) -> NDArray[np.float64]:
         """Batched :meth:`state`: X (N, n_phys), Xi (N,)."""
         X = np.atleast_2d(as_float_array("X", X))
         Xi = as_float_array("Xi", Xi).reshape(-1)
@@ -216,10 +217,12 @@ def _weights(weight: float, xi_weight: float) -> tuple[float, float]:
     return rho, eps
 
 
-def _linear_closed_loop(problem: HJIProblem, gain: np.ndarray) -> np.ndarray:
+def _linear_closed_loop(problem: HJIProblem,
+                        gain: NDArray[np.float64]) -> NDArray[np.complex128]:
     F, G, _, _ = problem.linearization()
     Gu = G @ np.linalg.inv(problem.control_map) if problem.m else G
-    return np.linalg.eigvals(F + Gu @ gain.reshape(problem.m, -1))
+    # complex even if all are real (the field Regulator.closed_loop_eigs is complex)
+    return np.linalg.eigvals(F + Gu @ gain.reshape(problem.m, -1)).astype(np.complex128)
 
 
 def _gamma_opt(problem: HJIProblem) -> float:
@@ -281,7 +284,7 @@ def ch5_problem(arm: ArmModel | None = None, *, weight: float = 1.0, xi_weight: 
 
 
 def constrained_law(problem: HJIProblem, res: HJIResult, *, k: float = 1.0,
-                    output_index: int = 0) -> tuple[Series, Series, float, np.ndarray]:
+                    output_index: int = 0) -> tuple[Series, Series, float, NDArray[np.float64]]:
     """The 5.5.1 construction: ``W = V + k |xi - lambda(x)|^2``.
 
     Returns ``(u_W, lambda, c'Pi c, G)``: ``u_W`` a series in ``(x, xi)`` (degree
@@ -307,7 +310,7 @@ def constrained_law(problem: HJIProblem, res: HJIResult, *, k: float = 1.0,
                                  "u with a constant input vector field")
     Fcl = compose_dynamics(problem, res.control, res.disturbance, K)
     lie = LieSolver(res.closed_loop)
-    lam_blocks: list[np.ndarray | None] = [None] * (K + 1)
+    lam_blocks: list[NDArray[np.float64] | None] = [None] * (K + 1)
     lam = Series(n, K, lam_blocks, shape=())
     for d in range(1, K + 1):
         rhs = np.zeros(count(n, d))
@@ -413,7 +416,7 @@ def ch5_regulator(arm: ArmModel | None = None, *, order: int, gamma: float,
     Fa[:n, :n] = F
     Fa[n, 0] = 1.0
     Ga = np.vstack([Gm @ np.linalg.inv(prob.control_map), np.zeros((1, 1))])
-    eigs = np.linalg.eigvals(Fa + Ga @ lin[None, :])
+    eigs = np.linalg.eigvals(Fa + Ga @ lin[None, :]).astype(np.complex128)
     gopt = _gamma_opt(prob)
     ok = cPc < 0
     notes = (f"5.5.1 construction W = V + {k:g}|xi - lambda(x)|^2 on the plant HJI with "
