@@ -29,6 +29,7 @@ from functools import cache
 from math import comb
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 #: exponents are stored as int8 (degree <= 127)
 EXP_DTYPE = np.int8
@@ -50,7 +51,7 @@ def count_upto(n: int, d: int) -> int:
 
 
 @cache
-def exponents(n: int, d: int) -> np.ndarray:
+def exponents(n: int, d: int) -> NDArray[np.int8]:
     """Exponent array (N_d(n), n) of all degree-``d`` monomials, lex-descending (read-only)."""
     if d > MAX_DEGREE:
         raise ValueError(f"degree {d} exceeds the supported maximum {MAX_DEGREE}")
@@ -72,7 +73,7 @@ def exponents(n: int, d: int) -> np.ndarray:
 
 
 @cache
-def term_table(n: int, dmax: int) -> np.ndarray:
+def term_table(n: int, dmax: int) -> NDArray[np.int64]:
     """TERM[t, s, a] (int64, shape (n, dmax + 1, dmax + 1)) of the rank formula."""
     T = np.zeros((max(n, 1), dmax + 1, dmax + 1), dtype=np.int64)
     for t in range(n):
@@ -84,7 +85,7 @@ def term_table(n: int, dmax: int) -> np.ndarray:
     return T
 
 
-def rank(exps: np.ndarray) -> np.ndarray:
+def rank(exps: ArrayLike) -> NDArray[np.int64]:
     """Positions of monomials (rows of ``exps``, all of one degree) in the lex-desc basis."""
     e = np.asarray(exps, dtype=np.int64)
     if e.ndim != 2:
@@ -100,7 +101,7 @@ def rank(exps: np.ndarray) -> np.ndarray:
     return T[np.arange(n)[None, :], s, e].sum(axis=1)
 
 
-def segment_starts(n: int, d: int) -> np.ndarray:
+def segment_starts(n: int, d: int) -> NDArray[np.int64]:
     """start[k] of the segment of degree-``d`` monomials whose first exponent is ``k``.
 
     ``start[k] .. start[k] + N_{d-k}(n-1)`` (k = 0..d); ``start[d] = 0``.
@@ -115,7 +116,7 @@ def segment_starts(n: int, d: int) -> np.ndarray:
 
 
 # --------------------------------------------------------------------- product tables
-def _build_table(n: int, a: int, b: int, memo: dict) -> np.ndarray:
+def _build_table(n: int, a: int, b: int, memo: dict) -> NDArray[np.int32]:
     """T[s, t] = rank(alpha_s + beta_t) for degree-a and degree-b monomials (a <= b)."""
     key = (n, a, b)
     hit = memo.get(key)
@@ -148,7 +149,7 @@ def _build_table(n: int, a: int, b: int, memo: dict) -> np.ndarray:
 CHAIN_MIN_ENTRIES = 1 << 22
 
 
-def _chain_build(n: int, a: int, b: int) -> np.ndarray:
+def _chain_build(n: int, a: int, b: int) -> NDArray[np.int32]:
     """T[s, t] = rank(alpha_s + beta_t) built degree by degree in beta from the
     multiply-by-x_i tables ``product_table(n, 1, d)`` (compiled loop; peak memory: the
     table, its degree-(b-1) predecessor and the multiply tables)."""
@@ -170,10 +171,10 @@ class _TableCache:
     def __init__(self, budget: int):
         self.budget = budget
         self.used = 0
-        self.data: OrderedDict[tuple[int, int, int], np.ndarray] = OrderedDict()
+        self.data: OrderedDict[tuple[int, int, int], NDArray[np.int32]] = OrderedDict()
         self.lock = threading.Lock()
 
-    def get(self, n: int, a: int, b: int) -> np.ndarray:
+    def get(self, n: int, a: int, b: int) -> NDArray[np.int32]:
         key = (n, a, b)
         with self.lock:
             t = self.data.get(key)
@@ -203,7 +204,7 @@ def set_table_budget(nbytes: int) -> None:
     _TABLES.budget = int(nbytes)
 
 
-def product_table(n: int, a: int, b: int) -> np.ndarray:
+def product_table(n: int, a: int, b: int) -> NDArray[np.int32]:
     """int32 (N_a(n), N_b(n)): position of ``x^alpha_s * x^beta_t`` in the degree-(a+b) basis.
 
     The table for ``a > b`` is returned as a transposed view of the ``(b, a)`` table.
@@ -220,7 +221,7 @@ def table_bytes(n: int, a: int, b: int) -> int:
 
 # ------------------------------------------------------------------ derivative tables
 @cache
-def derivative_table(n: int, d: int) -> tuple[np.ndarray, np.ndarray]:
+def derivative_table(n: int, d: int) -> tuple[NDArray[np.intp], NDArray[np.float64]]:
     """Gather table for the gradient of a degree-``d`` block.
 
     Returns ``(src, fac)`` of shape (N_{d-1}, n): ``d/dx_i`` of ``sum_alpha c_alpha x^alpha``
@@ -236,7 +237,7 @@ def derivative_table(n: int, d: int) -> tuple[np.ndarray, np.ndarray]:
 
 
 @cache
-def parent_table(n: int, d: int) -> tuple[np.ndarray, np.ndarray]:
+def parent_table(n: int, d: int) -> tuple[NDArray[np.int64], NDArray[np.intp]]:
     """For evaluation: monomial ``t`` of degree ``d`` equals ``parent[t]`` (degree d-1) times
     ``x[var[t]]`` (``var`` = first variable with a non-zero exponent)."""
     e = exponents(n, d).astype(np.int64)
@@ -250,7 +251,7 @@ def parent_table(n: int, d: int) -> tuple[np.ndarray, np.ndarray]:
 
 
 @cache
-def down_table(n: int, d: int) -> np.ndarray:
+def down_table(n: int, d: int) -> NDArray[np.int64]:
     """int64 (n - 1, N_d): ``D[r, t] = rank(alpha_t - e_r + e_{r+1})`` or -1 if alpha_r = 0.
 
     Built from the multiplication table by single variables: ``alpha = beta + e_r`` for every
@@ -267,7 +268,7 @@ def down_table(n: int, d: int) -> np.ndarray:
 
 
 @cache
-def float_exponents(n: int, d: int) -> np.ndarray:
+def float_exponents(n: int, d: int) -> NDArray[np.float64]:
     """:func:`exponents` as float64 (cached)."""
     e = exponents(n, d).astype(np.float64)
     e.setflags(write=False)

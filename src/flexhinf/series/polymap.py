@@ -5,7 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from numpy.typing import ArrayLike
+from numpy.typing import ArrayLike, NDArray
 
 from ..exceptions import ShapeError
 from ..validation import as_float_array
@@ -24,8 +24,8 @@ class PolyMap:
         Names of the n input coordinates (may be empty).
     """
 
-    exponents: np.ndarray
-    coefficients: np.ndarray
+    exponents: NDArray[np.int64]
+    coefficients: NDArray[np.float64]
     names: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
@@ -56,7 +56,7 @@ class PolyMap:
         """Highest total degree."""
         return int(self.exponents.sum(axis=1).max()) if self.exponents.size else 0
 
-    def batch(self, X: ArrayLike) -> np.ndarray:
+    def batch(self, X: ArrayLike) -> NDArray[np.float64]:
         """Evaluate at points X (P, n) -> (P, p)."""
         Xa = np.ascontiguousarray(as_float_array("X", X))
         if Xa.ndim != 2 or Xa.shape[1] != self.n_in:
@@ -68,7 +68,7 @@ class PolyMap:
         K.eval_monomials(Xa, self.exponents, self.coefficients, out)
         return out
 
-    def __call__(self, x: ArrayLike) -> np.ndarray:
+    def __call__(self, x: ArrayLike) -> NDArray[np.float64]:
         """Evaluate at one point x (n,) -> (p,)."""
         xa = as_float_array("x", x)
         if xa.shape != (self.n_in,):
