@@ -28,9 +28,10 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Literal
+from typing import TYPE_CHECKING, Literal
 
 import numpy as np
+from numpy.typing import NDArray
 
 from ..exceptions import ArgumentError
 from ..models.arm import ArmModel
@@ -42,6 +43,9 @@ from .measurement import Measurement, measurement_from_matrices
 from .output_feedback import ObserverController, design_observer_controller
 from .problem import HJIProblem, quadratic_block
 from .regulators import _arm_with_friction
+
+if TYPE_CHECKING:
+    from ..models.sensors import SensorSet
 
 DEFAULT_SENSORS: tuple[str, ...] = ("hub_angle", "hub_velocity", "tip_position")
 #: noise levels used for sensors whose configured noise is 0 [rad, rad/s, rad]
@@ -84,11 +88,11 @@ class ArmObserverDesign:
     controller: ObserverController
     arm: ArmModel
     coordinates: Literal["modal", "design"]
-    T: np.ndarray | None
-    sensors: object
-    C: np.ndarray
-    noise: np.ndarray
-    reference_gain: np.ndarray
+    T: NDArray[np.float64] | None
+    sensors: SensorSet
+    C: NDArray[np.float64]
+    noise: NDArray[np.float64]
+    reference_gain: NDArray[np.float64]
     gamma_opt: float
     problem: HJIProblem
     measurement: Measurement
@@ -100,7 +104,7 @@ class ArmObserverDesign:
         return self.controller if self.integral is None else self.integral
 
 
-def arm_observer_problem(arm: ArmModel | None = None, *, sensors: Sequence[object] | object
+def arm_observer_problem(arm: ArmModel | None = None, *, sensors: Sequence[object] | SensorSet
                          = DEFAULT_SENSORS, weight: float = 1.0, process_noise: float = 1e-2,
                          noise: Sequence[float] | None = None, friction: bool | None = False,
                          modes: int = 6):
@@ -150,7 +154,7 @@ def arm_observer_problem(arm: ArmModel | None = None, *, sensors: Sequence[objec
         out = [f0.reshape((n, 1))]
         if Dg >= 1:
             g = g2.truncate(Dg - 1)
-            blocks = []
+            blocks: list[NDArray[np.float64] | None] = []
             for d, b in enumerate(g.blocks):
                 if b is None and d > 0:
                     blocks.append(None)
@@ -192,7 +196,7 @@ def arm_observer_problem(arm: ArmModel | None = None, *, sensors: Sequence[objec
 
 def arm_observer_controller(arm: ArmModel | None = None, *, order: int,
                             gamma: float | None = None, gamma_factor: float = 2.0,
-                            sensors: Sequence[object] | object = DEFAULT_SENSORS,
+                            sensors: Sequence[object] | SensorSet = DEFAULT_SENSORS,
                             weight: float = 1.0, process_noise: float = 1e-2,
                             noise: Sequence[float] | None = None,
                             friction: bool | None = False, modes: int = 6,
@@ -227,7 +231,7 @@ def arm_observer_controller(arm: ArmModel | None = None, *, order: int,
                              reference_gain=info["reference_gain"], gamma_opt=gopt,
                              problem=prob, measurement=meas,
                              integral=None if src is None else IntegralObserverController(
-                                 oc, src))
+                                 observer=oc, source=src))
 
 
 def _integrate_tip(prob: HJIProblem, meas: Measurement, info: dict, weight: float,
@@ -243,7 +247,7 @@ def _integrate_tip(prob: HJIProblem, meas: Measurement, info: dict, weight: floa
 
 # ------------------------------------------------------------------ Ch. 5 setting
 def ch5_observer_problem(arm: ArmModel | None = None, *,
-                         sensors: Sequence[object] | object = DEFAULT_SENSORS,
+                         sensors: Sequence[object] | SensorSet = DEFAULT_SENSORS,
                          weight: float = 1.0, noise: Sequence[float] | None = None,
                          friction: bool | None = False
                          ) -> tuple[HJIProblem, Measurement, dict]:
@@ -310,7 +314,7 @@ def ch5_observer_problem(arm: ArmModel | None = None, *,
     return prob, meas, info
 
 
-def _noise(sens: object, noise: Sequence[float] | None, ny: int) -> np.ndarray:
+def _noise(sens: SensorSet, noise: Sequence[float] | None, ny: int) -> NDArray[np.float64]:
     if noise is None:
         return np.where(sens.noise > 0, sens.noise, DEFAULT_NOISE)
     sig = np.asarray(noise, dtype=float)
@@ -320,7 +324,7 @@ def _noise(sens: object, noise: Sequence[float] | None, ny: int) -> np.ndarray:
     return sig
 
 
-def _linear_gamma_opt(prob: HJIProblem, meas: Measurement, C: np.ndarray) -> float:
+def _linear_gamma_opt(prob: HJIProblem, meas: Measurement, C: NDArray[np.float64]) -> float:
     """Output-feedback optimum of the linearisation (z = [rho e; u]), to 1e-4 relative."""
     from ..linear.output_feedback import output_feedback_gamma
 
@@ -340,7 +344,7 @@ def _linear_gamma_opt(prob: HJIProblem, meas: Measurement, C: np.ndarray) -> flo
 
 def ch5_observer_controller(arm: ArmModel | None = None, *, order: int,
                             gamma: float | None = None, gamma_factor: float = 2.0,
-                            sensors: Sequence[object] | object = DEFAULT_SENSORS,
+                            sensors: Sequence[object] | SensorSet = DEFAULT_SENSORS,
                             weight: float = 1.0, noise: Sequence[float] | None = None,
                             friction: bool | None = False,
                             allow_coupling_failure: bool = False,
@@ -369,4 +373,4 @@ def ch5_observer_controller(arm: ArmModel | None = None, *, order: int,
                              reference_gain=info["reference_gain"], gamma_opt=gopt,
                              problem=prob, measurement=meas,
                              integral=None if src is None else IntegralObserverController(
-                                 oc, src))
+                                 observer=oc, source=src))

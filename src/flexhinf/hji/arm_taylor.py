@@ -32,6 +32,7 @@ inherit that radius.
 from __future__ import annotations
 
 import numpy as np
+from numpy.typing import NDArray
 
 from ..models.arm import ArmModel
 from ..series import Series, jets
@@ -42,7 +43,7 @@ def concat(items: list[Series]) -> Series:
     return Series.concat(items)
 
 
-def _row(v: Series, c: np.ndarray) -> Series:
+def _row(v: Series, c: NDArray[np.float64]) -> Series:
     """c . v for a constant vector c and a vector series v."""
     return v.map_components(np.asarray(c, dtype=float)[None, :])[0]
 
@@ -74,9 +75,9 @@ def _mass_solve(arm: ArmModel, delta: Series, rhs: Series, w_payload: Series | N
     e1[0] = 1.0
     B = Series.stack([rhs, Series.constant(e1, rhs.nvars, rhs.order)], axis=1)  # (nq, 2)
     X = jets.solve(M0, B)
-    y0, g = X[:, 0], X[:, 1]
-    c = s * y0[0] / (s * g[0] + 1.0)
-    return y0 - g * c, s
+    y0, gs = X[:, 0], X[:, 1]
+    c = s * y0[0] / (s * gs[0] + 1.0)
+    return y0 - gs * c, s
 
 
 def design_vector_field(arm: ArmModel, xd: Series, u: Series, *,

@@ -22,6 +22,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import NDArray
 
 from ..series import Series
 from ..series.monomials import count
@@ -53,9 +54,9 @@ class FilterSeries:
 
     value: Series
     gain: Series
-    residual_degrees: np.ndarray
-    residual_size: np.ndarray
-    residual_relative: np.ndarray
+    residual_degrees: NDArray[np.intp]
+    residual_size: NDArray[np.float64]
+    residual_relative: NDArray[np.float64]
     identity_residual: float
     resonance_margin: float
     imag_residue: float
@@ -74,15 +75,18 @@ class _Blocks:
         self.r = g1.shape[1]
         # per degree, only the disturbance columns that are non-zero there (e.g. the arm:
         # a constant process-noise field at degree 0, one state-dependent column above it)
-        self.g1: list[tuple[np.ndarray, np.ndarray] | None] = []
+        self.g1: list[tuple[NDArray[np.intp], NDArray[np.float64]] | None] = []
         for b in g1.blocks:
-            cols = None if b is None else np.nonzero(np.any(b != 0, axis=(0, 1)))[0]
-            self.g1.append(None if cols is None or cols.size == 0
+            if b is None:
+                self.g1.append(None)
+                continue
+            cols = np.nonzero(np.any(b != 0, axis=(0, 1)))[0]
+            self.g1.append(None if cols.size == 0
                            else (cols, np.ascontiguousarray(b[:, :, cols])))
-        self.p: list[np.ndarray | None] = [None]
-        self.t_cache: dict[tuple[int, int], np.ndarray | None] = {}
+        self.p: list[NDArray[np.float64] | None] = [None]
+        self.t_cache: dict[tuple[int, int], NDArray[np.float64] | None] = {}
 
-    def t(self, j: int, pmax: int) -> np.ndarray | None:
+    def t(self, j: int, pmax: int) -> NDArray[np.float64] | None:
         """Degree-j block of g1' p with p up to degree pmax."""
         amax = min(j, pmax, len(self.p) - 1)
         key = (j, amax)
@@ -92,16 +96,17 @@ class _Blocks:
         for a in range(1, amax + 1):
             c = j - a
             gc = self.g1[c] if c < len(self.g1) else None
-            if gc is None or self.p[a] is None:
+            pa = self.p[a]
+            if gc is None or pa is None:
                 continue
             if out is None:
                 out = np.zeros((count(self.n, j), self.r))
             cols, blk = gc
-            out[:, cols] += block_contract(self.n, blk, c, self.p[a], a, "ik,i->k")
+            out[:, cols] += block_contract(self.n, blk, c, pa, a, "ik,i->k")
         self.t_cache[key] = out
         return out
 
-    def hamiltonian(self, d: int, pmax: int, gamma: float) -> tuple[np.ndarray, float]:
+    def hamiltonian(self, d: int, pmax: int, gamma: float) -> tuple[NDArray[np.float64], float]:
         """Degree-d block of H2 with p up to degree pmax, and the largest term there."""
         n = self.n
         t1 = np.zeros(count(n, d))
@@ -118,14 +123,14 @@ class _Blocks:
             f = 1.0 if 2 * a == d else 2.0
             t2 += f * block_contract(n, ta, a, tb, d - a, "k,k->")
         t2 *= 0.25 / gamma**2
-        q = self.qf.blocks[d] if d <= self.qf.order and self.qf.blocks[d] is not None \
-            else np.zeros(count(n, d))
+        qd = self.qf.blocks[d] if d <= self.qf.order else None
+        q = qd if qd is not None else np.zeros(count(n, d))
         scale = max(float(np.max(np.abs(t), initial=0.0)) for t in (t1, t2, q))
         return t1 + t2 + q, scale
 
 
 def solve_filter_series(*, n: int, order: int, gamma: float, F2: Series, g1: Series,
-                        qf: Series, h2: Series, PQ: np.ndarray, Aq: np.ndarray,
+                        qf: Series, h2: Series, PQ: NDArray[np.float64], Aq: NDArray[np.float64],
                         resonance_rtol: float = 1e-9) -> FilterSeries:
     """Solve H2 = 0 for Q to degree ``order + 1`` and G~ to degree ``order - 1``.
 
@@ -150,7 +155,7 @@ def solve_filter_series(*, n: int, order: int, gamma: float, F2: Series, g1: Ser
     for d in range(3, k + 2):
         margin = min(margin, lie.check(d))
     H = _Blocks(n, F2, g1, qf)
-    Qb: list[np.ndarray | None] = [None, None, quadratic_block(PQ)]
+    Qb: list[NDArray[np.float64] | None] = [None, None, quadratic_block(PQ)]
     H.p.append(2.0 * PQ)
     imag_max = 0.0
     for m in range(3, k + 2):
@@ -163,8 +168,8 @@ def solve_filter_series(*, n: int, order: int, gamma: float, F2: Series, g1: Ser
     # residual of the truncated Q, degrees 2 .. k + 2
     degs = np.arange(2, k + 3)
     sizes, rels = [], []
-    for d in degs:
-        Hd, sc = H.hamiltonian(int(d), k, gamma)
+    for dg in degs:
+        Hd, sc = H.hamiltonian(int(dg), k, gamma)
         sz = float(np.max(np.abs(Hd), initial=0.0))
         sizes.append(sz)
         rels.append(sz / sc if sc > 0 else (0.0 if sz == 0 else math.inf))
@@ -172,15 +177,16 @@ def solve_filter_series(*, n: int, order: int, gamma: float, F2: Series, g1: Ser
     ny = h2.shape[0]
     PQinv = np.linalg.inv(PQ)
     g2 = gamma**2
-    Gb: list[np.ndarray] = []
+    Gb: list[NDArray[np.float64]] = []
 
-    def pG(d: int) -> np.ndarray:
+    def pG(d: int) -> NDArray[np.float64]:
         """Degree-d block of p' G with the G blocks known so far."""
         out = np.zeros((count(n, d), ny))
         for e, Ge in enumerate(Gb):
             a = d - e
-            if 1 <= a < len(H.p) and H.p[a] is not None:
-                block_contract(n, H.p[a], a, Ge, e, "i,ij->j", out=out)
+            pa = H.p[a] if 1 <= a < len(H.p) else None
+            if pa is not None:
+                block_contract(n, pa, a, Ge, e, "i,ij->j", out=out)
         return out
 
     for d in range(k):
@@ -199,6 +205,6 @@ def solve_filter_series(*, n: int, order: int, gamma: float, F2: Series, g1: Ser
                         imag_residue=imag_max)
 
 
-def _block(s: Series, d: int, ny: int, n: int) -> np.ndarray:
+def _block(s: Series, d: int, ny: int, n: int) -> NDArray[np.float64]:
     b = s.blocks[d] if d <= s.order else None
     return np.zeros((count(n, d), ny)) if b is None else b

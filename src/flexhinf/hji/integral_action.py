@@ -25,6 +25,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import NDArray
 
 from ..exceptions import ArgumentError
 from ..series import Series
@@ -41,7 +42,7 @@ def _pad(S: Series, n_new: int, rows: int, cols: int | None) -> Series:
     variables (the old ones first) and pad the component axes with zeros to
     ``(rows, cols)``."""
     E = S.embed(n_new, list(range(S.nvars)))
-    blocks: list[np.ndarray | None] = []
+    blocks: list[NDArray[np.float64] | None] = []
     for b in E.blocks:
         if b is None:
             blocks.append(None)
@@ -100,9 +101,10 @@ def with_integrator(problem: HJIProblem, measurement: Measurement, *, source: in
         for d, b in enumerate(hj.blocks):
             if b is None or d >= len(blocks):
                 continue
-            if blocks[d] is None:
-                blocks[d] = np.zeros((b.shape[0], n1), dtype=b.dtype)
-            blocks[d][:, n] = b
+            bd = blocks[d]
+            if bd is None:
+                bd = blocks[d] = np.zeros((b.shape[0], n1), dtype=b.dtype)
+            bd[:, n] = b
         out = [Series(n1, D, blocks, shape=(n1,)).reshape((n1, 1))]
         for c in C[1:]:
             if c.shape[1] == problem.nc:  # degree 1 in the inputs: one new (zero) column
@@ -140,9 +142,10 @@ def with_integrator(problem: HJIProblem, measurement: Measurement, *, source: in
         for d, b in enumerate(xI.blocks):
             if b is None or d >= len(blocks):
                 continue
-            if blocks[d] is None:
-                blocks[d] = np.zeros((b.shape[0], ny + 1))
-            blocks[d][:, ny] = b
+            bd = blocks[d]
+            if bd is None:
+                bd = blocks[d] = np.zeros((b.shape[0], ny + 1))
+            bd[:, ny] = b
         return Series(n1, D, blocks, shape=(ny + 1,))
 
     k21 = np.zeros((ny + 1, r1))
@@ -172,7 +175,8 @@ class IntegralObserverController:
     observer: ObserverController
     source: int
 
-    def polynomials(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    def polynomials(self) -> tuple[NDArray[np.int64], NDArray[np.float64], NDArray[np.int64],
+                                   NDArray[np.float64]]:
         """``(F_exps (K1, n + 2 + ny), F_coefs (K1, n + 2), H_exps (K2, n + 2), H_coefs)``
         over the variables ``(xi, x_I, y)`` (the contract of
         :meth:`ObserverController.polynomials`: controller states first)."""

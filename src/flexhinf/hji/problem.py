@@ -25,13 +25,16 @@ from __future__ import annotations
 
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from ..exceptions import ShapeError, SpecError
 from ..series import Series
 from ..series.kronecker import kronecker_to_monomial
 from ..series.monomials import count, exponents, rank
+from ..series.series import Block
 from ..validation import check_matrix
 
 
@@ -46,7 +49,7 @@ def split_joint(fz: Series, n: int, nc: int) -> list[Series]:
     if fz.nvars != nz:
         raise ValueError(f"joint series has {fz.nvars} variables, expected {nz}")
     comp = fz.shape
-    blocks: list[list[np.ndarray | None]] = [[None] * (D - b + 1) for b in range(D + 1)]
+    blocks: list[list[NDArray[np.float64] | None]] = [[None] * (D - b + 1) for b in range(D + 1)]
     for dz in range(D + 1):
         B = fz.blocks[dz]
         if B is None:
@@ -71,7 +74,7 @@ def split_joint(fz: Series, n: int, nc: int) -> list[Series]:
     return out
 
 
-def quadratic_block(Q: np.ndarray) -> np.ndarray:
+def quadratic_block(Q: NDArray[np.float64]) -> NDArray[np.float64]:
     """Degree-2 block of x'Qx (Q symmetrised)."""
     n = Q.shape[0]
     Qs = 0.5 * (Q + Q.T)
@@ -83,7 +86,7 @@ def quadratic_block(Q: np.ndarray) -> np.ndarray:
     return out
 
 
-def quadratic_matrix(block: np.ndarray, n: int) -> np.ndarray:
+def quadratic_matrix(block: NDArray[np.float64], n: int) -> NDArray[np.float64]:
     """Inverse of :func:`quadratic_block`: symmetric Q with x'Qx."""
     E = exponents(n, 2).astype(np.int64)
     Q = np.zeros((n, n))
@@ -94,6 +97,16 @@ def quadratic_matrix(block: np.ndarray, n: int) -> np.ndarray:
         else:
             Q[idx[0], idx[1]] = Q[idx[1], idx[0]] = 0.5 * block[t]
     return Q
+
+
+#: the default of :attr:`HJIProblem.control_map` / ``disturbance_map`` (a marker, compared
+#: by identity): ``__post_init__`` replaces it (or ``None``) by the identity of the right size,
+#: so the attributes are always arrays
+_IDENTITY: NDArray[np.float64] = np.zeros((0, 0))
+
+
+def _identity_marker() -> NDArray[np.float64]:
+    return _IDENTITY
 
 
 @dataclass(frozen=True, eq=False)
@@ -123,8 +136,8 @@ class HJIProblem:
     state_names: tuple[str, ...] = ()
     control_names: tuple[str, ...] = ()
     disturbance_names: tuple[str, ...] = ()
-    control_map: np.ndarray | None = None
-    disturbance_map: np.ndarray | None = None
+    control_map: NDArray[np.floating[Any]] = field(default_factory=_identity_marker)
+    disturbance_map: NDArray[np.floating[Any]] = field(default_factory=_identity_marker)
     description: str = ""
     exact_order: int | None = None
     max_order: int | None = None
@@ -139,9 +152,9 @@ class HJIProblem:
         if not self.disturbance_names:
             object.__setattr__(self, "disturbance_names",
                                tuple(f"w{i + 1}" for i in range(self.r)))
-        if self.control_map is None:
+        if self.control_map is None or self.control_map is _IDENTITY:
             object.__setattr__(self, "control_map", np.eye(self.m))
-        if self.disturbance_map is None:
+        if self.disturbance_map is None or self.disturbance_map is _IDENTITY:
             object.__setattr__(self, "disturbance_map", np.eye(self.r))
 
     @property
@@ -173,7 +186,8 @@ class HJIProblem:
             self._cache[("cost", D)] = hit
         return hit
 
-    def linearization(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    def linearization(self) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64],
+                                     NDArray[np.float64]]:
         """(F, G, K, Q): f ~ F x + G u~ + K w~, q ~ x'Qx (in the weighted inputs)."""
         C = self.split(1)
         n = self.n
@@ -197,8 +211,9 @@ def _names(names: Sequence[str] | None, k: int, prefix: str) -> tuple[str, ...]:
     return names
 
 
-def from_kronecker(A: object, F: Sequence[object] = (), B: object | None = None, *,
-                   Q: object | None = None, R: object | None = None, K: object | None = None,
+def from_kronecker(A: ArrayLike, F: Sequence[ArrayLike] = (), B: ArrayLike | None = None, *,
+                   Q: ArrayLike | None = None, R: ArrayLike | None = None,
+                   K: ArrayLike | None = None,
                    state_names: Sequence[str] | None = None,
                    control_names: Sequence[str] | None = None,
                    disturbance_names: Sequence[str] | None = None,
@@ -240,7 +255,7 @@ def from_kronecker(A: object, F: Sequence[object] = (), B: object | None = None,
     nc = m + r
 
     def split_fn(D: int) -> list[Series]:
-        b0 = [None] * (D + 1)
+        b0: list[Block] = [None] * (D + 1)
         for k, blk in blocks0.items():
             if k <= D:
                 b0[k] = blk[:, :, None]
@@ -258,7 +273,7 @@ def from_kronecker(A: object, F: Sequence[object] = (), B: object | None = None,
                       control_map=Tu, description=description, exact_order=top)
 
 
-def _quadratic_cost(n: int, Qm: np.ndarray):
+def _quadratic_cost(n: int, Qm: NDArray[np.float64]):
     """The running cost x'Qx as a series builder ``D -> Series`` (truncated at degree D)."""
     qb = quadratic_block(Qm)
 
@@ -272,7 +287,7 @@ def from_joint_series(fz: Series, q: Series, n: int, m: int, r: int, *,
                       state_names: Sequence[str] | None = None,
                       control_names: Sequence[str] | None = None,
                       disturbance_names: Sequence[str] | None = None,
-                      control_map: np.ndarray | None = None,
+                      control_map: NDArray[np.float64] | None = None,
                       description: str = "") -> HJIProblem:
     """Problem from fixed-order Taylor series: ``fz`` in (x, u, w) (components (n,)) and the
     running cost ``q`` in x.  Orders above ``fz.order - 1`` cannot be solved with residual."""
@@ -292,16 +307,17 @@ def from_joint_series(fz: Series, q: Series, n: int, m: int, r: int, *,
                       state_names=_names(state_names, n, "x"),
                       control_names=_names(control_names, m, "u"),
                       disturbance_names=_names(disturbance_names, r, "w"),
-                      control_map=control_map, description=description, max_order=fz.order)
+                      control_map=_IDENTITY if control_map is None else control_map,
+                      description=description, max_order=fz.order)
 
 
 def from_function(fun: Callable[[Series], Series], n: int, m: int, r: int, *,
-                  cost: Callable[[Series], Series] | np.ndarray,
+                  cost: Callable[[Series], Series] | NDArray[np.float64],
                   state_names: Sequence[str] | None = None,
                   control_names: Sequence[str] | None = None,
                   disturbance_names: Sequence[str] | None = None,
-                  control_map: np.ndarray | None = None,
-                  disturbance_map: np.ndarray | None = None,
+                  control_map: NDArray[np.float64] | None = None,
+                  disturbance_map: NDArray[np.float64] | None = None,
                   description: str = "") -> HJIProblem:
     """Problem from a function evaluated on truncated series (jets).
 
@@ -333,5 +349,6 @@ def from_function(fun: Callable[[Series], Series], n: int, m: int, r: int, *,
                       state_names=_names(state_names, n, "x"),
                       control_names=_names(control_names, m, "u"),
                       disturbance_names=_names(disturbance_names, r, "w"),
-                      control_map=control_map, disturbance_map=disturbance_map,
+                      control_map=_IDENTITY if control_map is None else control_map,
+                      disturbance_map=_IDENTITY if disturbance_map is None else disturbance_map,
                       description=description)

@@ -22,9 +22,11 @@ controller is :func:`~flexhinf.linear.output_feedback.hinf_output_feedback` at
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import NDArray
 
 from ..exceptions import ArgumentError
 from ..models.arm import ArmModel
@@ -54,18 +56,19 @@ class MeasuredRegulator:
         Weights and noise levels used.
     """
 
-    A: np.ndarray
-    B: np.ndarray
-    C: np.ndarray
-    D: np.ndarray
-    e_ref: np.ndarray
+    A: NDArray[np.float64]
+    B: NDArray[np.float64]
+    C: NDArray[np.float64]
+    D: NDArray[np.float64]
+    e_ref: NDArray[np.float64]
     sensors: SensorSet
     synthesis: OutputFeedbackResult
     design_arm: ArmModel
     settings: dict
 
 
-def measured_regulator(design_arm: ArmModel, sensors: object, *, weight: float = 5.0,
+def measured_regulator(design_arm: ArmModel, sensors: Sequence[object] | SensorSet, *,
+                       weight: float = 5.0,
                        xi_weight: float | None = None, control_weight: float = 1.0,
                        disturbance_weight: float = 1.0, xi_noise: float = 1e-3,
                        gamma_factor: float = 2.0, gamma: float | None = None
@@ -102,7 +105,7 @@ def measured_regulator(design_arm: ArmModel, sensors: object, *, weight: float =
     """
     if not isinstance(design_arm, ArmModel):
         raise ArgumentError(f"design_arm: expected an ArmModel, got {type(design_arm).__name__}")
-    ss = sensor_set(sensors)  # type: ignore[arg-type]
+    ss = sensor_set(sensors)
     if "tip_position" not in ss.names:
         raise ArgumentError(f"sensors: the regulated output tip_position must be measured "
                             f"(got {', '.join(ss.names)})")
@@ -179,4 +182,5 @@ def measured_regulator(design_arm: ArmModel, sensors: object, *, weight: float =
     settings = dict(weight=rho, xi_weight=rho_xi, control_weight=ru,
                     disturbance_weight=wd, xi_noise=sxi, gamma_factor=gf,
                     noise=ss.noise.tolist(), sensors=list(ss.labels))
-    return MeasuredRegulator(Ac, Bc, Cc, Dc, e_ref, ss, syn, design_arm, settings)
+    return MeasuredRegulator(A=Ac, B=Bc, C=Cc, D=Dc, e_ref=e_ref, sensors=ss, synthesis=syn,
+                             design_arm=design_arm, settings=settings)

@@ -39,7 +39,7 @@ from dataclasses import dataclass
 from typing import Literal
 
 import numpy as np
-from numpy.typing import ArrayLike
+from numpy.typing import ArrayLike, NDArray
 
 from ..exceptions import ArgumentError, InfeasibleGammaError
 from ..models.multilink import MultiLinkModel
@@ -111,7 +111,7 @@ class MultiLinkModeSelection:
                             f"entries 0..modes per link")
 
 
-def _partition(mf: MultiLinkModalForm, k: tuple[int, ...]) -> tuple[np.ndarray, list]:
+def _partition(mf: MultiLinkModalForm, k: tuple[int, ...]) -> tuple[NDArray[np.float64], list]:
     """Plant indices into X and, per link, the unmodeled block list (mode indices)."""
     nl = mf.n_links
     xi = list(range(2 * nl))
@@ -207,7 +207,8 @@ def select_modes_per_link(model: MultiLinkModel, theta: ArrayLike | None = None,
             me, rr, ok = float(ric.min_eig_P), float(ric.residual), True
         except InfeasibleGammaError:
             me, rr, ok = math.nan, math.nan, False
-        rows.append(MultiLinkModeRow(tuple(int(v) for v in k), tuple(gv), ok, me, rr))
+        rows.append(MultiLinkModeRow(plant_modes=tuple(int(v) for v in k), gamma_v=tuple(gv),
+                                     feasible=ok, min_eig_P=me, riccati_residual=rr))
     passing = [r.plant_modes for r in rows if r.feasible]
     minimal = tuple(p for p in passing
                     if not any(q != p and all(a <= b for a, b in zip(q, p, strict=True))

@@ -28,9 +28,11 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Literal
 
 import numpy as np
 import scipy.linalg as sla
+from numpy.typing import ArrayLike, NDArray
 from scipy.optimize import minimize_scalar
 
 from ..exceptions import NonFiniteError, NotHurwitzError, ShapeError
@@ -40,6 +42,11 @@ from .statespace import unpack
 
 __all__ = ["FrequencyResponse", "NormResult", "frequency_response", "hinf_norm", "sweep_norm"]
 
+
+#: status of a :class:`NormResult` (a norm that cannot be computed raises instead)
+NormStatus = Literal["ok"]
+#: the algorithm behind a :class:`NormResult`
+NormMethod = Literal["static", "zero", "Bruinsma-Steinbuch Hamiltonian iteration + peak polish"]
 
 @dataclass(frozen=True)
 class NormResult:
@@ -70,15 +77,16 @@ class NormResult:
     upper: float
     iterations: int
     rtol: float
-    method: str
-    status: str
+    method: NormMethod
+    status: NormStatus
     message: str
 
 
 class FrequencyResponse:
     """Fast evaluator of ``G(j omega)`` for many frequencies (eigenbasis or solves)."""
 
-    def __init__(self, A: np.ndarray, B: np.ndarray, C: np.ndarray, D: np.ndarray):
+    def __init__(self, A: NDArray[np.float64], B: NDArray[np.float64], C: NDArray[np.float64],
+                 D: NDArray[np.float64]):
         self.A, self.B, self.C, self.D = A, B, C, D
         n = A.shape[0]
         self.n = n
@@ -94,7 +102,7 @@ class FrequencyResponse:
             else:
                 self.lam = lam
 
-    def __call__(self, omega: float) -> np.ndarray:
+    def __call__(self, omega: float) -> NDArray[np.complex128]:
         """Complex matrix ``G(j omega)``."""
         if self.n == 0:
             return self.D.astype(complex)
@@ -102,7 +110,7 @@ class FrequencyResponse:
         if self._modal:
             return (self.CV / (s - self.lam)) @ self.VinvB + self.D
         X = np.linalg.solve(s * np.eye(self.n) - self.A, self.B)
-        return self.C @ X + self.D
+        return np.asarray(self.C @ X + self.D, dtype=np.complex128)  # complex already
 
     def sigma_max(self, omega: float) -> float:
         """Largest singular value of ``G(j omega)``."""
@@ -111,7 +119,7 @@ class FrequencyResponse:
             return float(abs(g[0, 0]))
         return float(np.linalg.norm(g, 2))
 
-    def sigma_max_many(self, omegas: np.ndarray) -> np.ndarray:
+    def sigma_max_many(self, omegas: NDArray[np.float64]) -> NDArray[np.float64]:
         """``sigma_max`` at every frequency of ``omegas`` (vectorised when possible)."""
         omegas = np.asarray(omegas, dtype=float)
         if self._modal and self.D.shape == (1, 1):
@@ -127,7 +135,9 @@ class FrequencyResponse:
         return np.array([self.sigma_max(w) for w in omegas])
 
 
-def _validate(A, B, C, D):
+def _validate(A: ArrayLike, B: ArrayLike, C: ArrayLike, D: ArrayLike | None) \
+        -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64],
+                 NDArray[np.float64]]:
     A = square("A", A)
     n = A.shape[0]
     B = rows_match("B", B, n, "A")
@@ -142,8 +152,8 @@ def _validate(A, B, C, D):
     return A, B, C, D
 
 
-def frequency_response(A: object, B: object = None, C: object = None,
-                       D: object | None = None) -> FrequencyResponse:
+def frequency_response(A: ArrayLike, B: ArrayLike | None = None, C: ArrayLike | None = None,
+                       D: ArrayLike | None = None) -> FrequencyResponse:
     """A :class:`FrequencyResponse` evaluator of ``C (j omega I - A)^{-1} B + D``.
 
     ``A`` may be a ``control.StateSpace`` (then omit ``B``, ``C``, ``D``).
@@ -152,7 +162,7 @@ def frequency_response(A: object, B: object = None, C: object = None,
     return FrequencyResponse(*_validate(A, B, C, D))
 
 
-def _hamiltonian(A, B, C, D, gamma: float) -> np.ndarray:
+def _hamiltonian(A, B, C, D, gamma: float) -> NDArray[np.float64]:
     if not np.any(D):
         return np.block([[A, (B @ B.T) / gamma ** 2], [-(C.T @ C), -A.T]])
     R = gamma ** 2 * np.eye(D.shape[1]) - D.T @ D
@@ -162,7 +172,7 @@ def _hamiltonian(A, B, C, D, gamma: float) -> np.ndarray:
                      [-C.T @ (np.eye(D.shape[0]) + D @ Ri @ D.T) @ C, -Ah.T]])
 
 
-def _imag_axis_freqs(H: np.ndarray, tol: float) -> np.ndarray:
+def _imag_axis_freqs(H: NDArray[np.float64], tol: float) -> NDArray[np.float64]:
     ev = sla.eigvals(H, overwrite_a=True, check_finite=False)
     scale = np.maximum(1.0, np.abs(ev))
     on = np.abs(ev.real) <= tol * scale
@@ -182,7 +192,7 @@ def _maximise(fr: FrequencyResponse, lo: float, hi: float, x0: float) -> tuple[f
     return g0, x0
 
 
-def _polish(fr: FrequencyResponse, cand: np.ndarray, k: int) -> tuple[float, float]:
+def _polish(fr: FrequencyResponse, cand: NDArray[np.float64], k: int) -> tuple[float, float]:
     """Local maximum of the gain between the neighbours of candidate ``cand[k]``."""
     w0 = float(cand[k])
     lo = float(cand[k - 1]) if k > 0 else 0.0
@@ -192,7 +202,8 @@ def _polish(fr: FrequencyResponse, cand: np.ndarray, k: int) -> tuple[float, flo
     return _maximise(fr, lo, hi, w0)
 
 
-def _polish_at(fr: FrequencyResponse, w0: float, crossings: np.ndarray) -> tuple[float, float]:
+def _polish_at(fr: FrequencyResponse, w0: float, crossings: NDArray[np.float64]) -> tuple[float,
+                                                                                          float]:
     """Local maximum between the two crossing frequencies that bracket ``w0``."""
     below = crossings[crossings < w0]
     above = crossings[crossings > w0]
@@ -201,7 +212,8 @@ def _polish_at(fr: FrequencyResponse, w0: float, crossings: np.ndarray) -> tuple
     return _maximise(fr, lo, hi, w0)
 
 
-def hinf_norm(A: object, B: object = None, C: object = None, D: object | None = None, *,
+def hinf_norm(A: ArrayLike, B: ArrayLike | None = None, C: ArrayLike | None = None,
+              D: ArrayLike | None = None, *,
               rtol: float = 1e-9, require_stable: bool = True,
               imag_tol: float = 1e-8, max_iter: int = 60) -> NormResult:
     """H-infinity norm and peak frequency of ``(A, B, C, D)``.
@@ -267,20 +279,21 @@ def hinf_norm(A: object, B: object = None, C: object = None, D: object | None = 
     msg = (f"||G||_inf = {norm:.10g} at {peak:.6g} rad/s ({r.iterations} Hamiltonian "
            f"eigenproblems; certified <= {upper:.10g})" if r.method.startswith("Bruinsma")
            else r.message)
-    return NormResult(norm, peak, upper, r.iterations, rtol, r.method, r.status, msg + note)
+    return NormResult(norm=norm, peak_frequency=peak, upper=upper, iterations=r.iterations,
+                      rtol=rtol, method=r.method, status=r.status, message=msg + note)
 
 
 #: entries outside [1 / _SCALE_LIMIT, _SCALE_LIMIT] in magnitude trigger exact rescaling
 _SCALE_LIMIT = 1e30
 
 
-def _exponent(M: np.ndarray) -> int:
+def _exponent(M: NDArray[np.float64]) -> int:
     """Binary exponent e of ``max |M|`` (``max |M| / 2^e`` in [0.5, 1)); 0 for a zero matrix."""
     mx = float(np.max(np.abs(M))) if M.size else 0.0
     return int(np.frexp(mx)[1]) if mx > 0 else 0
 
 
-def _needs_scaling(*mats: np.ndarray) -> bool:
+def _needs_scaling(*mats: NDArray[np.float64]) -> bool:
     """True if some non-zero matrix has its largest entry outside [1e-30, 1e30].
 
     Then :func:`hinf_norm` works on ``A' = A / 2^eA``, ``B' = B / 2^eB``, ``C' = C / 2^eC``,
@@ -296,13 +309,15 @@ def _needs_scaling(*mats: np.ndarray) -> bool:
     return False
 
 
-def _hinf_norm(A: np.ndarray, B: np.ndarray, C: np.ndarray, D: np.ndarray, *, rtol: float,
+def _hinf_norm(A: NDArray[np.float64], B: NDArray[np.float64], C: NDArray[np.float64],
+               D: NDArray[np.float64], *, rtol: float,
                require_stable: bool, imag_tol: float, max_iter: int) -> NormResult:
     n = A.shape[0]
     fr = FrequencyResponse(A, B, C, D)
     dnorm = float(np.linalg.norm(D, 2)) if D.size else 0.0
     if n == 0 or B.shape[1] == 0 or C.shape[0] == 0:
-        return NormResult(dnorm, math.inf, dnorm, 0, rtol, "static", "ok", "static system")
+        return NormResult(norm=dnorm, peak_frequency=math.inf, upper=dnorm, iterations=0,
+                          rtol=rtol, method="static", status="ok", message="static system")
     lam = fr.lam
     amax = max(1.0, float(np.max(np.abs(lam))))
     worst = lam[np.argmax(lam.real)]
@@ -323,7 +338,8 @@ def _hinf_norm(A: np.ndarray, B: np.ndarray, C: np.ndarray, D: np.ndarray, *, rt
     if dnorm > glb:
         glb, wpk = dnorm, math.inf
     if glb == 0.0:
-        return NormResult(0.0, 0.0, 0.0, 0, rtol, "zero", "ok", "G = 0")
+        return NormResult(norm=0.0, peak_frequency=0.0, upper=0.0, iterations=0, rtol=rtol,
+                          method="zero", status="ok", message="G = 0")
     # polish the best few candidates first: with an accurate lower bound a single
     # Hamiltonian eigenproblem usually certifies the result
     if math.isfinite(wpk):
@@ -349,14 +365,16 @@ def _hinf_norm(A: np.ndarray, B: np.ndarray, C: np.ndarray, D: np.ndarray, *, rt
         if g2 > glb:
             glb, wpk = g2, w2
     upper = (1.0 + 2.0 * rtol) * glb
-    return NormResult(glb, wpk, upper, its, rtol,
-                      "Bruinsma-Steinbuch Hamiltonian iteration + peak polish", "ok",
-                      f"||G||_inf = {glb:.10g} at {wpk:.6g} rad/s ({its} Hamiltonian "
+    return NormResult(norm=glb, peak_frequency=wpk, upper=upper, iterations=its, rtol=rtol,
+                      method="Bruinsma-Steinbuch Hamiltonian iteration + peak polish", status="ok",
+                      message=f"||G||_inf = {glb:.10g} at {wpk:.6g} rad/s ({its} Hamiltonian "
                       f"eigenproblems; certified <= {upper:.10g})")
 
 
-def sweep_norm(A: object, B: object = None, C: object = None, D: object | None = None, *,
-               omegas: np.ndarray | None = None, points: int = 20001) -> tuple[float, float]:
+def sweep_norm(A: ArrayLike, B: ArrayLike | None = None, C: ArrayLike | None = None,
+               D: ArrayLike | None = None, *,
+               omegas: NDArray[np.float64] | None = None, points: int = 20001) -> tuple[float,
+                                                                                        float]:
     """Peak of ``sigma_max(G(j omega))`` over a dense logarithmic grid (a cross-check).
 
     The default grid spans two decades below the slowest and above the fastest pole

@@ -60,6 +60,8 @@ __all__ = ["CouplingCheck", "Disturbance", "RegulatorResult", "closed_loop",
            "robust_regulator"]
 
 Disturbance = Literal["literal", "output"]
+#: status of a :class:`RegulatorResult` (a failed step raises instead)
+RegulatorStatus = Literal["ok"]
 
 
 @dataclass(frozen=True)
@@ -117,10 +119,10 @@ class RegulatorResult:
 
     gamma: float
     riccati: RiccatiResult
-    P: np.ndarray
-    A_bar: np.ndarray
-    L: np.ndarray
-    W: np.ndarray
+    P: NDArray[np.float64]
+    A_bar: NDArray[np.float64]
+    L: NDArray[np.float64]
+    W: NDArray[np.float64]
     internal: InternalModel
     controller: control.StateSpace
     coupling: tuple[CouplingCheck, ...]
@@ -128,11 +130,11 @@ class RegulatorResult:
     lmi_max_eig: float
     W_min_eig: float
     lmi_status: str
-    design_poles: np.ndarray
-    full_poles: np.ndarray | None
+    design_poles: NDArray[np.complex128]
+    full_poles: NDArray[np.complex128] | None
     full_stable: bool | None
-    disturbance: str
-    status: str
+    disturbance: Disturbance
+    status: RegulatorStatus
     message: str
 
 
@@ -178,30 +180,34 @@ def disturbance_matrix(A_xv: ArrayLike, kind: Disturbance) -> NDArray[np.float64
 
 
 
-def sylvester_step(At: np.ndarray, Bt: np.ndarray, A_bar: np.ndarray, Ce: np.ndarray,
-                   Rq: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
+def sylvester_step(At: NDArray[np.float64], Bt: NDArray[np.float64], A_bar: NDArray[np.float64],
+                   Ce: NDArray[np.float64],
+                   Rq: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64],
+                                                     float]:
     """Sylvester (6.24) ``-A~ L + L A_bar = B~ C_e``, checked, and ``Q_L = L R_q L^T``.
 
     Returns ``(L, Q_L, relative residual)``; raises :class:`SolverError` above 1e-8.
     """
     Q = Bt @ Ce
     L = sla.solve_sylvester(-At, A_bar, Q)
-    syl = float(np.linalg.norm(L @ A_bar - At @ L - Q) / max(1e-300, np.linalg.norm(Q)))
+    syl = float(np.linalg.norm(L @ A_bar - At @ L - Q) / max(1e-300, float(np.linalg.norm(Q))))
     if not syl < 1e-8:
         raise SolverError(f"Sylvester equation (6.24) residual {syl:.2e} too large")
     QL = L @ Rq @ L.T
     return L, 0.5 * (QL + QL.T), syl
 
 
-def lmi_rate(rate: float | None, A_x: np.ndarray, B_x: np.ndarray, P: np.ndarray) -> float:
+def lmi_rate(rate: float | None, A_x: NDArray[np.float64], B_x: NDArray[np.float64],
+             P: NDArray[np.float64]) -> float:
     """The LMI's decay rate: ``rate``, or half the slowest rate of ``A_x - B_x B_x^T P``."""
     if rate is None:
         sf = np.linalg.eigvals(A_x - B_x @ B_x.T @ P)
         rate = 0.5 * float(np.min(np.abs(sf.real)))
     return check_scalar("rate", rate, positive=True)
 
-def _solve_lmi(At: np.ndarray, QL: np.ndarray, LB: np.ndarray, rate: float,
-               solver: str, margin: float = 1e-6) -> tuple[np.ndarray, str]:
+def _solve_lmi(At: NDArray[np.float64], QL: NDArray[np.float64], LB: NDArray[np.float64],
+               rate: float,
+               solver: str, margin: float = 1e-6) -> tuple[NDArray[np.float64], str]:
     """Largest-W solution of (6.25) whose internal-model loop decays at ``rate``.
 
     maximise t  s.t.  W >= t I,  A~W + WA~' + Q_L <= -eps I   (6.25),
@@ -243,8 +249,9 @@ def _plant_zero_check(A_x, B_x, Ce, im: InternalModel) -> None:
                     f"can regulate at this frequency")
 
 
-def controller_from_matrices(Ac: object, Bc: object = None, Cc: object = None,
-                             Dc: object = None) -> control.StateSpace:
+def controller_from_matrices(Ac: ArrayLike, Bc: ArrayLike | None = None,
+                             Cc: ArrayLike | None = None,
+                             Dc: ArrayLike | None = None) -> control.StateSpace:
     """A (6.23)-shaped controller ``xi' = Ac xi + Bc e, u = Cc xi + Dc e`` as a StateSpace.
 
     ``Ac`` may be a ``control.StateSpace`` (validated and returned as a new one).
@@ -259,8 +266,8 @@ def controller_from_matrices(Ac: object, Bc: object = None, Cc: object = None,
     return control.ss(Ac, Bc, Cc, Dc)
 
 
-def closed_loop(A: object, B: object, controller: control.StateSpace, n_x: int, *,
-                perturbation: object | None = None, k: float = 1.0) -> control.StateSpace:
+def closed_loop(A: ArrayLike, B: ArrayLike, controller: control.StateSpace, n_x: int, *,
+                perturbation: ArrayLike | None = None, k: float = 1.0) -> control.StateSpace:
     """Closed loop of the full plant ``X' = (A + k Delta) X + B u`` with controller (6.23).
 
     The controller reads ``e = x - x_ref`` where ``x`` are the first ``n_x`` states and
@@ -292,10 +299,11 @@ def closed_loop(A: object, B: object, controller: control.StateSpace, n_x: int, 
     return control.ss(Acl, Bcl, Ccl, Dcl)
 
 
-def robust_regulator(A_x: object, A_xv: object, B_x: object, C_x: object, *, gamma: float,
-                     frequencies: Sequence[float] = (0.0,), A_v: object | None = None,
-                     B_v: object | None = None, disturbance: Disturbance = "literal",
-                     W: object | None = None, rate: float | None = None,
+def robust_regulator(A_x: ArrayLike, A_xv: ArrayLike, B_x: ArrayLike, C_x: ArrayLike, *,
+                     gamma: float,
+                     frequencies: Sequence[float] = (0.0,), A_v: ArrayLike | None = None,
+                     B_v: ArrayLike | None = None, disturbance: Disturbance = "literal",
+                     W: ArrayLike | None = None, rate: float | None = None,
                      lmi_solver: str = "CLARABEL") -> RegulatorResult:
     """Design the robust regulator (6.23) of Theorem 6.3 (and 6.4 when A_v, B_v are given).
 
@@ -353,7 +361,7 @@ def robust_regulator(A_x: object, A_xv: object, B_x: object, C_x: object, *, gam
         Tk = np.linalg.solve((1j * w * np.eye(nx) - A_bar).T, Ce.T).T
         lhs = float(g ** 2 * np.sum(np.abs(Tk @ B_x) ** 2)) if math.isfinite(g) else math.inf
         rhs = float(np.sum(np.abs(Tk @ K) ** 2)) if K.shape[1] else 0.0
-        checks.append(CouplingCheck(float(w), lhs, rhs, bool(lhs > rhs)))
+        checks.append(CouplingCheck(frequency=float(w), lhs=lhs, rhs=rhs, holds=bool(lhs > rhs)))
     bad = [c for c in checks if not c.holds]
     if bad:
         c = bad[0]
@@ -419,7 +427,7 @@ def robust_regulator(A_x: object, A_xv: object, B_x: object, C_x: object, *, gam
 
 
 def design_regulator(split, *, gamma: float, frequencies: Sequence[float] = (0.0,),
-                     disturbance: Disturbance = "literal", W: object | None = None,
+                     disturbance: Disturbance = "literal", W: ArrayLike | None = None,
                      rate: float | None = None, lmi_solver: str = "CLARABEL") -> RegulatorResult:
     """:func:`robust_regulator` on a :class:`flexhinf.models.modal.PlantSplit`."""
     return robust_regulator(split.A_x, split.A_xv, split.B_x, split.C_x, gamma=gamma,
