@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import math
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -12,6 +12,9 @@ from . import steps
 from .base import ChapterResult, Claim, FigureOut, RunContext
 from .plotting import longest, reference_band, status_of
 
+if TYPE_CHECKING:
+    from ..hji.regulators import DisturbanceModel
+
 TWO_PI = MS.TWO_PI
 _resp = steps.response
 _f = steps.fmt_step
@@ -19,7 +22,8 @@ ORDERS = (1, 2, 3, 5)
 
 
 #: the two readings of the Ch. 5 design disturbance: (key prefix, claim-id suffix)
-READINGS = {"additive": ("", ""), "parametric": ("par.", ".parametric")}
+READINGS: dict[DisturbanceModel, tuple[str, str]] = {"additive": ("", ""),
+                                                     "parametric": ("par.", ".parametric")}
 WEIGHTS = (1.0, 5.0, 10.0)
 GAMMAS = (3.0, 10.0)
 
@@ -206,7 +210,7 @@ def _detectability_claims(cfgs: dict[str, dict[str, Any]]) -> list[Claim]:
 
 
 def _reading_claims(out: ChapterResult, cfgs: dict[str, dict[str, Any]],
-                    srch: steps.Searches, reading: str) -> None:
+                    srch: steps.Searches, reading: DisturbanceModel) -> None:
     """The max-step, region, gamma, weight and hub-friction claims under one reading of the
     design disturbance (``"additive"``: base ids; ``"parametric"``: suffix ``.parametric``)."""
     p, rs = READINGS[reading]

@@ -41,7 +41,7 @@ import math
 import time
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any, Literal, cast
+from typing import TYPE_CHECKING, Any, Literal, cast
 
 import numpy as np
 
@@ -55,6 +55,9 @@ from ..sim.regulator import hji_controller as controller  # public adapter (was 
 from ..sim.sweep import run_sweep
 from ..sim.sweep_spec import arm_parameters
 from .base import RunContext, code_version
+
+if TYPE_CHECKING:
+    from ..hji.regulators import DisturbanceModel
 
 #: enters the run keys: the package version and a hash of this module's source (not a
 #: hand-bumped number), so editing the task recomputes the stored sweeps
@@ -118,7 +121,7 @@ def arm(modes: int, friction: bool, kind: str = "thesis", arm: str = "") -> ArmM
 @functools.lru_cache(maxsize=64)
 def _regulator(chapter: str, order: int, gamma: float, weight: float, friction: bool,
                i: int, kind: str = "thesis", arm: str = "",
-               disturbance: str = "parametric") -> Any:
+               disturbance: DisturbanceModel = "parametric") -> Any:
     from ..hji.regulators import ch5_regulator, ch7_regulator
     if chapter == "ch5":
         return ch5_regulator(_arm(1, friction, kind, arm), order=order, gamma=gamma,

@@ -192,7 +192,7 @@ def sensor_set(spec: Sequence[object] | SensorSet) -> SensorSet:
     if not 1 <= len(spec) <= MAX_SENSORS:
         raise ConfigError(f"sensors: need 1..{MAX_SENSORS} sensors, got {len(spec)}")
     out = tuple(s if isinstance(s, Sensor) else _sensor(s, k) for k, s in enumerate(spec))
-    seen: set[tuple[str, str]] = set()
+    seen: set[tuple[str, str, float | None]] = set()
     for s in out:
         key = (s.name, s.unit, s.location)
         if key in seen:
@@ -349,7 +349,7 @@ class SensorSet:
             if lm.real < -1e-9 * scale:
                 continue
             v = V[:, k] / np.linalg.norm(V[:, k])
-            if np.linalg.norm(C @ v) <= 1e-9 * max(1.0, np.linalg.norm(C)):
+            if float(np.linalg.norm(C @ v)) <= 1e-9 * max(1.0, float(np.linalg.norm(C))):
                 raise NotDetectableError(
                     f"sensors {', '.join(self.names)}: the arm is not detectable from them "
                     f"(eigenvalue {lm:.6g} is unobservable); add hub_angle or tip_position")
