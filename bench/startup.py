@@ -21,6 +21,12 @@ OpenBLAS, PPR's Bartels-Stewart solver, "this kind of machine (2 cores)"): n = 4
 quotes PPR's in-process solve, 478.6 s (a lower bound of its whole process).  The issue
 quotes no PPR figure for the other cases; they are left empty, not estimated.
 
+Both source trees are byte-compiled first (``python -m compileall``), as an installed
+package is: with ``PYTHONDONTWRITEBYTECODE`` set (it is on the shared machine) or a fresh
+``git archive`` tree, every process would otherwise compile every module from source
+(tens of ms).  The floor of the machine is measured beside: ``python -c "import numpy"``
+(OpenBLAS and NumPy's own import), which no NumPy program can beat.
+
 Writes bench/results/startup.json and startup.md (bench/_common.py).
 
     python bench/startup.py                     # full grid, before = merge base with main
@@ -50,6 +56,8 @@ from hji import random_problem  # noqa: E402
 
 #: PPR whole-process seconds quoted in issue 13, (n, V degree) -> seconds
 PPR_WHOLE_PROCESS = {(4, 4): 0.17, (12, 4): 0.47, (18, 4): 1.02}
+#: label of the floor row: a process that only imports NumPy
+FLOOR = "python -c 'import numpy' (floor)"
 #: PPR in-process solve quoted in issue 13 (a lower bound of its whole process)
 PPR_IN_PROCESS = {(18, 6): 478.6}
 ISSUE_SOURCE = ("issue 13 ('The HJI solver as a product'), section 'Why': PPR (Octave 7.3, "
@@ -115,7 +123,8 @@ def main() -> int:
         versions["before"] = extract(before_rev, Path(tmp.name))
     specs = Path(tmp.name) / "specs"
     specs.mkdir()
-    cases: list[tuple[str, list[str], tuple[int, int] | None]] = [("--help", ["--help"], None)]
+    cases: list[tuple[str, list[str], tuple[int, int] | None]] = [
+        (FLOOR, [], None), ("--help", ["--help"], None)]
     for n in ns:
         for deg in degs:
             A, F, B = random_problem(n, seed=0)
@@ -124,6 +133,9 @@ def main() -> int:
             cases.append((f"hji n={n} degree {deg}",
                           ["hji", str(p), "--order", str(deg - 1), "--format", "json"],
                           (n, deg)))
+    for src in versions.values():  # byte-compile, as an installed package is
+        subprocess.run([sys.executable, "-m", "compileall", "-q", str(src)], check=True,
+                       capture_output=True)
     envs = {}
     for name, src in versions.items():
         env = dict(os.environ)
@@ -131,18 +143,21 @@ def main() -> int:
         envs[name] = env
     rows = []
     for label, cli_args, nd in cases:
-        cmd = [sys.executable, "-m", "flexhinf", *cli_args]
+        cmd = ([sys.executable, "-c", "import numpy"] if label == FLOOR
+               else [sys.executable, "-m", "flexhinf", *cli_args])
         row: dict = {"case": label, "args": cli_args[:1] + cli_args[2:]}
         if nd:
             row.update(n=nd[0], degree=nd[1],
                        ppr_whole_process_s=PPR_WHOLE_PROCESS.get(nd),
                        ppr_in_process_s=PPR_IN_PROCESS.get(nd))
         here = [k for k in versions
-                if k == "after" or args.before_cases == "all" or nd is None
-                or nd in PPR_WHOLE_PROCESS or nd in PPR_IN_PROCESS]
+                if k == "after" or (label != FLOOR and (
+                    args.before_cases == "all" or nd is None
+                    or nd in PPR_WHOLE_PROCESS or nd in PPR_IN_PROCESS))]
         for name in here:  # warm-up (numba cache, OS file cache)
             run_once(cmd, envs[name])
-            row[f"{name}_heavy_imports"] = imported(versions[name], cli_args, envs[name])
+            row[f"{name}_heavy_imports"] = (imported(versions[name], cli_args, envs[name])
+                                            if cli_args else [])
         walls: dict[str, list[float]] = {k: [] for k in here}
         cpus: dict[str, list[float]] = {k: [] for k in here}
         for _ in range(args.repeat):
@@ -158,6 +173,8 @@ def main() -> int:
         if "before" in here:
             row["wall_ratio_before_over_after"] = (row["before_wall_median_s"]
                                                    / row["after_wall_median_s"])
+            row["cpu_ratio_before_over_after"] = (row["before_cpu_median_s"]
+                                                  / row["after_cpu_median_s"])
         rows.append(row)
         print(label, {k: round(v, 3) for k, v in row.items()
                       if k.endswith("median_s") or k.startswith("ppr")
@@ -193,6 +210,8 @@ def markdown(rep: dict, versions: dict) -> str:
         f"Median of {rep['repeat']} whole processes each (warm caches; before / after "
         f"interleaved).  'before' = revision {rep['before_revision']}, 'after' = this "
         f"checkout.  CPU = user + system of the process (less load-sensitive than wall).  "
+        f"Both trees byte-compiled first (as installed).  The first row is the floor of "
+        f"the machine: a process that only imports NumPy.  "
         f"PPR: {rep['ppr_source']}; blank = not quoted in the issue.  'before' ran "
         f"{'every case' if rep['before_cases'] == 'all' else '--help and the PPR cases'}.",
         "",
@@ -205,8 +224,8 @@ def markdown(rep: dict, versions: dict) -> str:
     hdr += " after wall [s] | after CPU [s] |"
     sep += "---:|---:|"
     if has_before:
-        hdr += " before / after (wall) |"
-        sep += "---:|"
+        hdr += " before / after (wall) | before / after (CPU) |"
+        sep += "---:|---:|"
     hdr += " heavy imports (after) |"
     sep += "---|"
     lines += [hdr, sep]
@@ -219,8 +238,9 @@ def markdown(rep: dict, versions: dict) -> str:
             cells += [_f(r.get("before_wall_median_s")), _f(r.get("before_cpu_median_s"))]
         cells += [_f(r["after_wall_median_s"]), _f(r["after_cpu_median_s"])]
         if has_before:
-            ratio = r.get("wall_ratio_before_over_after")
-            cells.append("" if ratio is None else f"{ratio:.1f}x")
+            for key in ("wall_ratio_before_over_after", "cpu_ratio_before_over_after"):
+                ratio = r.get(key)
+                cells.append("" if ratio is None else f"{ratio:.1f}x")
         cells.append(", ".join(r["after_heavy_imports"]) or "none")
         lines.append("| " + " | ".join(cells) + " |")
     lines.append("")

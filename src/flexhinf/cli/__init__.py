@@ -17,8 +17,8 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import sys
-import traceback
 from collections.abc import Iterable, Sequence
 
 from .._version import __version__
@@ -59,22 +59,60 @@ of an unexpected error."""
 _MAX_UNEXPECTED = 300
 
 
+def _help_width() -> int:
+    """Width of the help text: what :class:`argparse.HelpFormatter` computes (COLUMNS, else
+    the terminal's width, else 80; minus 2), without importing :mod:`shutil` (which imports
+    bz2, lzma, fnmatch: a few ms of every command's start-up)."""
+    try:
+        columns = int(os.environ.get("COLUMNS", "0"))
+    except ValueError:
+        columns = 0
+    if columns <= 0:
+        try:
+            columns = os.get_terminal_size(sys.__stdout__.fileno()).columns  # type: ignore[union-attr]
+        except (AttributeError, ValueError, OSError):
+            columns = 0
+    return (columns or 80) - 2
+
+
+class _HelpFormatter(argparse.HelpFormatter):
+    """:class:`argparse.HelpFormatter` with the width of :func:`_help_width`."""
+
+    def __init__(self, prog: str, indent_increment: int = 2, max_help_position: int = 24,
+                 width: int | None = None) -> None:
+        super().__init__(prog, indent_increment, max_help_position,
+                         _help_width() if width is None else width)
+
+
+class _RawDescriptionHelpFormatter(_HelpFormatter, argparse.RawDescriptionHelpFormatter):
+    """:class:`argparse.RawDescriptionHelpFormatter` with the width of :func:`_help_width`."""
+
+
+class _Parser(argparse.ArgumentParser):
+    """An :class:`argparse.ArgumentParser` whose default formatter is :class:`_HelpFormatter`
+    (the sub-command parsers are made with this class too)."""
+
+    def __init__(self, *args: object, **kwargs: object) -> None:
+        kwargs.setdefault("formatter_class", _HelpFormatter)
+        super().__init__(*args, **kwargs)  # type: ignore[arg-type]
+
+
 def build_parser(commands: Iterable[str] | None = None) -> argparse.ArgumentParser:
     """The top-level argument parser.
 
     ``commands``: the commands whose full parsers are built (their modules imported);
     the others are listed with their help line only.  None (default): every command.
     """
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="flexhinf",
         description="Flexible-link manipulator models and linear / nonlinear H-infinity control.",
         epilog=EXIT_STATUS_HELP,
-        formatter_class=argparse.RawDescriptionHelpFormatter,
+        formatter_class=_RawDescriptionHelpFormatter,
     )
     parser.add_argument("--version", action="version", version=f"flexhinf {__version__}")
     parser.add_argument("--debug", action="store_true",
                         help="on an error, print the full Python traceback")
-    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     wanted = set(COMMANDS) if commands is None else set(commands)
     modules = {COMMANDS[c][0] for c in wanted if c in COMMANDS}
     full = {c for c, (m, _) in COMMANDS.items() if m in modules}  # a module registers all
@@ -140,6 +178,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         return int(args.func(args) or 0)
     except FlexhinfError as exc:
         if debug:
+            import traceback
+
             traceback.print_exc()
         print(f"flexhinf: error: {exc}", file=sys.stderr)
         return int(getattr(exc, "exit_status", 1))
@@ -150,6 +190,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 130
     except Exception as exc:  # noqa: BLE001 - the last line of defence of the command
         if debug:
+            import traceback
+
             traceback.print_exc()
         print(_unexpected(exc), file=sys.stderr)
         return 1

@@ -142,7 +142,6 @@ def run(args: argparse.Namespace) -> int:
     if args.max_terms < 0:
         raise ArgumentError(f"--max-terms: must be >= 0 (terms printed per polynomial), got "
                             f"{args.max_terms}")
-    from ..hji.solution_files import check_output_path, write_solution
     from ..hji.spec import read_spec
 
     if args.convention is not None and not args.output:
@@ -151,7 +150,9 @@ def run(args: argparse.Namespace) -> int:
                             f"is written (the JSON / text summary has no coefficient layout) "
                             f"-- add --output FILE or drop --convention")
     convention = args.convention or "monomial"
-    if args.output:
+    if args.output:  # (solution_files only when asked: it imports the atomic writer)
+        from ..hji.solution_files import check_output_path
+
         check_output_path(args.output)  # before the solve, not after it
     if args.export_c and Path(args.export_c).exists() and not Path(args.export_c).is_dir():
         raise OutputPathError(f"--export-c {args.export_c}: exists and is not a folder")
@@ -173,6 +174,8 @@ def run(args: argparse.Namespace) -> int:
         export_c(from_hji_result(res, description=problem.description or args.spec),
                  args.export_c)
     if args.output:
+        from ..hji.solution_files import write_solution
+
         write_solution(args.output, res, convention=convention, value_scale=scale,
                        description=problem.description or args.spec)
     if args.format == "json":

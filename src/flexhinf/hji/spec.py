@@ -42,6 +42,7 @@ import math
 import re
 from collections.abc import Mapping, Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -49,9 +50,11 @@ from .._lazy import DeferredNames, deferred_module
 from ..exceptions import ArgumentError, ProblemTooLargeError, SpecError
 from ..series import Series
 from .kron_spec import LoadedSpec, SpecConvention, load_kronecker_file, problem_from_arrays
-from .measurement import Measurement, measurement_from_mapping
 from .problem import HJIProblem, split_joint
 from .spec_files import MAX_SPEC_BYTES, read_toml
+
+if TYPE_CHECKING:
+    from .measurement import Measurement
 
 #: SymPy, imported on first use: a .mat / .npz spec (Kronecker arrays) never needs it
 sp = deferred_module("sympy")
@@ -562,5 +565,7 @@ def read_measurement(path: str | Path, *, states: Sequence[str],
     if "measurement" not in data:
         raise SpecError(f"{p.name}: no [measurement] table (keys found: "
                         f"{', '.join(sorted(data)) or 'none'})")
+    from .measurement import measurement_from_mapping
+
     return measurement_from_mapping(data["measurement"], states=list(states),
                                     disturbances=list(disturbances), source=p.name)

@@ -24,7 +24,6 @@ for the caller to refuse with the shape it expects.
 from __future__ import annotations
 
 import math
-import tomllib
 import zipfile
 import zlib
 from collections.abc import Callable, Mapping
@@ -192,6 +191,10 @@ def _read_mat(p: Path, wanted: Callable[[str], bool] | None) -> ArrayFile:
 
 
 def read_toml(p: Path) -> Mapping:
+    """The TOML mapping of file ``p`` (``tomllib`` is imported here: a ``.npz`` / ``.mat``
+    spec does not need it)."""
+    import tomllib
+
     try:
         text = p.read_bytes().decode("utf-8")
     except UnicodeDecodeError as exc:

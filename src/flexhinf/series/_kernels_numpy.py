@@ -71,6 +71,15 @@ def _remember(cache: dict, key, value) -> None:
     cache[key] = value
 
 
+def _distinct(values: np.ndarray) -> list[int]:
+    """The distinct values of an array of non-negative integers, ascending (what
+    ``np.unique`` gives, without its first call importing ``numpy.ma``: 15-60 ms of a
+    whole-process ``flexhinf hji``)."""
+    if values.size == 0:
+        return []
+    return np.flatnonzero(np.bincount(values)).tolist()
+
+
 def _chains(heads, sums, down_r):
     """Index matrices (one per chain length s + 1) of the chains of rotate_pairs."""
     # down_r is a fresh view of a cached table at every call: keyed by its data pointer
@@ -79,8 +88,7 @@ def _chains(heads, sums, down_r):
     if hit is not None and hit[0] is heads and hit[1] is sums:
         return hit[3]
     groups = []
-    for s in np.unique(sums):
-        s = int(s)
+    for s in _distinct(sums):
         idx = np.empty((int(np.count_nonzero(sums == s)), s + 1), dtype=np.int64)
         idx[:, 0] = heads[sums == s]
         for q in range(s):
@@ -188,7 +196,7 @@ def _lie_structure(exps, term):
     order = np.argsort(weight[rows], kind="stable")
     rows, gs, fac, pi, pj = rows[order], gs[order], fac[order], pi[order], pj[order]
     wr = weight[rows]
-    for w in np.unique(weight):
+    for w in _distinct(weight):
         members = np.nonzero(weight == w)[0]
         lo, hi = np.searchsorted(wr, [w, w + 1])
         levels.append((members, rows[lo:hi], gs[lo:hi], fac[lo:hi], pi[lo:hi], pj[lo:hi]))

@@ -35,6 +35,7 @@ EXP_DTYPE = np.int8
 MAX_DEGREE = 127
 
 
+@cache
 def count(n: int, d: int) -> int:
     """Number of monomials of degree ``d`` in ``n`` variables, C(n + d - 1, d)."""
     if d < 0:
@@ -100,10 +101,11 @@ def rank(exps: np.ndarray) -> np.ndarray:
     return T[np.arange(n)[None, :], s, e].sum(axis=1)
 
 
+@cache
 def segment_starts(n: int, d: int) -> np.ndarray:
     """start[k] of the segment of degree-``d`` monomials whose first exponent is ``k``.
 
-    ``start[k] .. start[k] + N_{d-k}(n-1)`` (k = 0..d); ``start[d] = 0``.
+    ``start[k] .. start[k] + N_{d-k}(n-1)`` (k = 0..d); ``start[d] = 0`` (read-only, cached).
     """
     st = np.zeros(d + 2, dtype=np.int64)
     acc = 0
@@ -111,6 +113,7 @@ def segment_starts(n: int, d: int) -> np.ndarray:
         st[k] = acc
         acc += count(n - 1, d - k)
     st[d + 1] = 0
+    st.setflags(write=False)
     return st
 
 

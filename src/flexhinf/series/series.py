@@ -22,6 +22,7 @@ import numpy as np
 
 from . import _kernels as K
 from .monomials import (
+    MAX_DEGREE,
     count,
     derivative_table,
     exponents,
@@ -646,7 +647,10 @@ class Series:
         p = C.shape[1]
         shp = (p,) if shape is None else tuple(shape)
         blocks: list[Block] = [None] * (order + 1)
-        for d in np.unique(degs):
+        # the distinct degrees; bincount rather than np.unique, whose first call imports
+        # numpy.ma (tens of ms of a whole-process command)
+        small = degs.size and int(degs.max()) <= 4 * MAX_DEGREE
+        for d in np.flatnonzero(np.bincount(degs)) if small else np.unique(degs):
             if d > order:
                 continue
             sel = degs == d
