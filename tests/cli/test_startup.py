@@ -84,6 +84,55 @@ def test_hji_path_imports(tmp_path):
     assert "numba" not in mods  # a small problem takes the NumPy paths of the kernels
 
 
+#: modules the ``hji`` path on an .npz spec (JSON summary, no --output / --eval) must not
+#: import: each cost start-up time and was removed from that path (issue 13 item 1)
+NOT_ON_NPZ_PATH = (
+    "numpy.ma",  # imported by the first np.unique call (numpy 2.x)
+    "scipy", "numba", "sympy", "tomllib",  # .npz needs neither SciPy nor a TOML parser
+    "traceback",  # only for --debug
+    "flexhinf.hji.solution_files", "flexhinf.atomic", "tempfile",  # only with --output
+    "flexhinf.hji.measurement",  # only with --measure / a [measurement] table
+    "flexhinf.cli.model", "flexhinf.cli.hinf", "flexhinf.cli.sweep", "flexhinf.cli.reproduce",
+    "flexhinf.cli.design", "flexhinf.cli.simulate", "flexhinf.cli.hji_measure",
+)
+
+
+def test_hji_npz_path_imports_only_what_it_needs(tmp_path):
+    """Full module names (not only top-level packages) after ``flexhinf hji p.npz``."""
+    rng = np.random.default_rng(1)
+    n = 4
+    spec = tmp_path / "p.npz"
+    np.savez(spec, A=rng.standard_normal((n, n)) / 2 - 1.5 * np.eye(n),
+             F2=rng.standard_normal((n, n**2)) / n, B=rng.standard_normal((n, 1)),
+             Q=np.eye(n), R=np.eye(1))
+    code = ("import contextlib, io, json, sys\nfrom flexhinf.cli import main\n"
+            "buf = io.StringIO()\nwith contextlib.redirect_stdout(buf):\n"
+            f"    rc = main(['hji', {str(spec)!r}, '--order', '3', '--format', 'json'])\n"
+            "assert rc == 0 and json.loads(buf.getvalue())['status'] == 'ok'\n"
+            "print('MODULES', json.dumps(sorted(sys.modules)))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         timeout=300)
+    assert out.returncode == 0, out.stderr
+    line = next(ln for ln in out.stdout.splitlines() if ln.startswith("MODULES"))
+    mods = set(json.loads(line.split(" ", 1)[1]))
+    found = sorted(m for m in mods for bad in NOT_ON_NPZ_PATH
+                   if m == bad or m.startswith(bad + "."))
+    assert not found, found
+
+
+def test_help_width_follows_columns(monkeypatch):
+    """The help formatter's width: COLUMNS minus 2, as argparse computes it with shutil
+    (argparse.HelpFormatter: ``shutil.get_terminal_size().columns - 2``)."""
+    import shutil
+
+    from flexhinf.cli import _help_width
+
+    monkeypatch.setenv("COLUMNS", "97")
+    assert _help_width() == shutil.get_terminal_size().columns - 2 == 95
+    monkeypatch.setenv("COLUMNS", "not-a-number")
+    assert _help_width() >= 0
+
+
 def test_stub_help_matches_the_modules():
     """flexhinf --help lists the commands from cli.COMMANDS: the same text as the parser
     built from every command module (so the table cannot drift from the modules)."""

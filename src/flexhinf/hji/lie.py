@@ -59,7 +59,9 @@ class LieSolver:
         if d in self.margins:
             return self.margins[d]
         e = float_exponents(self.n, d)
-        m = float(np.min(np.abs(e @ self.eigs)))
+        # two real products (e @ complex eigs would first copy e to complex)
+        lam = e @ self.eigs.real + 1j * (e @ self.eigs.imag)
+        m = float(np.min(np.abs(lam)))
         self.margins[d] = m
         return m
 

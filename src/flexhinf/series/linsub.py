@@ -60,9 +60,9 @@ def _heads(n: int, d: int, r: int) -> tuple[np.ndarray, np.ndarray]:
 
 
 @cache
-def _binary_sum_matrix(smax: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(a, b, M) with ``out[s, q, p] = sum_j P1[s - p, j] P2[p, q - j]`` for all s <= smax
-    as ``(P1.flat[a] * P2.flat[b]) @ M`` (M: 0/1, terms x (smax + 1)^3)."""
+def _binary_terms(smax: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(a, b, tgt) with ``out.flat[tgt[i]] += P1.flat[a[i]] * P2.flat[b[i]]`` giving
+    ``out[s, q, p] = sum_j P1[s - p, j] P2[p, q - j]`` for all s <= smax."""
     D = smax + 1
     tgt, a, b = [], [], []
     for s in range(D):
@@ -72,12 +72,10 @@ def _binary_sum_matrix(smax: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
                     tgt.append((s * D + (j + i)) * D + p)
                     a.append((s - p) * D + j)
                     b.append(p * D + i)
-    M = np.zeros((len(tgt), D ** 3))
-    M[np.arange(len(tgt)), tgt] = 1.0
-    ai, bi = np.array(a), np.array(b)
-    for arr in (ai, bi, M):
+    ai, bi, ti = np.array(a), np.array(b), np.array(tgt)
+    for arr in (ai, bi, ti):
         arr.setflags(write=False)
-    return ai, bi, M
+    return ai, bi, ti
 
 
 def binary_form_stack(G: np.ndarray, smax: int) -> np.ndarray:
@@ -100,9 +98,13 @@ def binary_form_stack(G: np.ndarray, smax: int) -> np.ndarray:
         P1[:, m, 1:] += P1[:, m - 1, :-1] * g01
         P2[:, m, :] = P2[:, m - 1] * g10
         P2[:, m, 1:] += P2[:, m - 1, :-1] * g11
-    a, b, M = _binary_sum_matrix(smax)
-    prod = P1.reshape(K, D * D)[:, a] * P2.reshape(K, D * D)[:, b]
-    out = (prod.real @ M) + 1j * (prod.imag @ M)
+    a, b, tgt = _binary_terms(smax)
+    prod = (P1.reshape(K, D * D)[:, a] * P2.reshape(K, D * D)[:, b]).reshape(-1)
+    # the sums over the terms of each target: bincount (a matrix product with a 0/1
+    # matrix costs more, mostly in BLAS threads, for these small sizes)
+    where = (np.arange(K)[:, None] * D ** 3 + tgt[None, :]).reshape(-1)
+    out = np.bincount(where, prod.real, minlength=K * D ** 3) + 1j * np.bincount(
+        where, prod.imag, minlength=K * D ** 3)
     return out.reshape(K, D, D, D)
 
 
