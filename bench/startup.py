@@ -97,6 +97,148 @@ def imported(src: Path, args: list[str], env: dict) -> list[str]:
     return [h for h in out.stdout.strip().split(",") if h]
 
 
+#: instrumented whole process for --phases: the stages of ``flexhinf hji SPEC --order K
+#: --format json`` timed one after the other (wall and CPU of this process, threads included)
+PHASES_DRIVER = r"""
+import json, sys, time
+w, c = time.perf_counter, time.process_time
+marks = [("start", w(), c())]
+def mark(name):
+    marks.append((name, w(), c()))
+import numpy as np
+mark("import numpy")
+from flexhinf.cli import build_parser
+spec, order = sys.argv[1], sys.argv[2]
+args = build_parser(("hji",)).parse_args(["hji", spec, "--order", order, "--format", "json"])
+mark("cli import + argument parsing")
+from flexhinf.hji.solver import solve_hji
+from flexhinf.hji.spec import read_spec
+mark("import of the hji modules")
+loaded = read_spec(spec)
+mark("read the .npz spec")
+res = solve_hji(loaded.problem, gamma=args.gamma, order=args.order)
+mark("solve_hji (first call)")
+from flexhinf.cli._common import dump_json
+vm, cm = res.value_map(), res.control_map()
+text = dump_json({"residual": res.residual.to_dict(), "timings": res.timings,
+                  "eigs": res.closed_loop_eigs, "terms": int(np.count_nonzero(vm.coefficients))
+                  + int(np.count_nonzero(cm.coefficients))})
+mark("JSON summary")
+numba_loaded = "numba" in sys.modules
+res2 = solve_hji(loaded.problem, gamma=args.gamma, order=args.order)
+mark("solve_hji again (same process)")
+print(json.dumps({"marks": marks, "timings_first": res.timings, "timings_second": res2.timings,
+                  "numba": numba_loaded, "scipy": "scipy" in sys.modules}))
+"""
+
+#: a process that imports numba and loads one cached flexhinf kernel (numba's fixed price)
+NUMBA_DRIVER = r"""
+import json, time
+import numpy as np
+w, c = time.perf_counter, time.process_time
+t0, c0 = w(), c()
+import numba
+t1, c1 = w(), c()
+import flexhinf._jit as J
+from flexhinf.series import _kernels as K
+J.NUMPY_PATHS = False
+K.scatter_add(np.zeros((4, 1)), np.zeros(2, np.int64), np.ones((2, 1)))
+t2, c2 = w(), c()
+print(json.dumps({"import_wall": t1 - t0, "import_cpu": c1 - c0, "first_kernel_wall": t2 - t1,
+                  "first_kernel_cpu": c2 - c1}))
+"""
+
+
+def phases(args: argparse.Namespace) -> int:
+    """--phases: where the time of a whole-process ``flexhinf hji`` goes."""
+    import json
+
+    env_start = environment()
+    cases = [(4, 4), (8, 5), (12, 4), (18, 4), (18, 6)]
+    tmp = tempfile.TemporaryDirectory(prefix="flexhinf-phases-")
+    src = ROOT / "src"
+    subprocess.run([sys.executable, "-m", "compileall", "-q", str(src)], check=True,
+                   capture_output=True)
+    env = dict(os.environ)
+    env["PYTHONPATH"] = str(src)
+    rows = []
+    for n, deg in cases:
+        A, F, B = random_problem(n, seed=0)
+        spec = Path(tmp.name) / f"n{n}_d{deg}.npz"
+        np.savez(spec, A=A, F2=F[0], F3=F[1], B=B, Q=np.eye(n), R=np.eye(1))
+        cmd = [sys.executable, "-c", PHASES_DRIVER, str(spec), str(deg - 1)]
+        runs = []
+        for i in range(args.repeat + 1):  # the first run warms the caches (numba, files)
+            out = subprocess.run(cmd, capture_output=True, text=True, env=env, check=True)
+            if i:
+                runs.append(json.loads(out.stdout.strip().splitlines()[-1]))
+        names = [m[0] for m in runs[0]["marks"][1:]]
+        stages = {}
+        for j, name in enumerate(names, start=1):
+            stages[name] = {
+                "wall_s": statistics.median(r["marks"][j][1] - r["marks"][j - 1][1] for r in runs),
+                "cpu_s": statistics.median(r["marks"][j][2] - r["marks"][j - 1][2] for r in runs)}
+        solve_parts = {k: statistics.median(r["timings_first"][k] for r in runs)
+                       for k in runs[0]["timings_first"]}
+        rows.append({"n": n, "degree": deg, "stages": stages, "solve_parts_wall_s": solve_parts,
+                     "numba": runs[0]["numba"], "scipy": runs[0]["scipy"]})
+        print(f"n={n} degree {deg}", {k: round(v["wall_s"], 3) for k, v in stages.items()},
+              flush=True)
+    nb = []
+    for i in range(args.repeat + 1):
+        out = subprocess.run([sys.executable, "-c", NUMBA_DRIVER], capture_output=True,
+                             text=True, env=env, check=True)
+        if i:
+            nb.append(json.loads(out.stdout.strip().splitlines()[-1]))
+    numba_cost = {k: statistics.median(r[k] for r in nb) for k in nb[0]}
+    tmp.cleanup()
+    env_start["load_average_at_end"] = os.getloadavg()
+    payload = {"benchmark": "startup_phases", "environment": env_start,
+               "repeat": args.repeat, "cases": rows, "numba_fixed_price": numba_cost,
+               "notes": ("stages of one instrumented whole process (the cli's own steps, "
+                         "timed one after the other), medians over the runs after one "
+                         "warm-up; 'solve_hji again' is a second solve in the same process "
+                         "(first minus second = one-time costs: numba import and cache "
+                         "loading, index tables); CPU includes BLAS threads")}
+    write_results("startup_phases", payload, phases_markdown(payload))
+    return 0
+
+
+def phases_markdown(rep: dict) -> str:
+    env = rep["environment"]
+    lines = ["# Start-up: where the time of a whole-process `flexhinf hji` goes", "",
+             f"Command: `{env['command']}`  ", f"Date: {env['date']}  ",
+             f"Machine: {env['cpu']}, {env['cpus']} cores (shared; load average "
+             f"{env['load_average_at_start']} at start, {env['load_average_at_end']} at end)  ",
+             f"Python {env['python']}; "
+             + ", ".join(f"{k} {v}" for k, v in env["packages"].items()), "",
+             f"{rep['notes']}.  Median of {rep['repeat']} runs; seconds, wall / CPU.", ""]
+    names = list(rep["cases"][0]["stages"])
+    lines.append("| stage | " + " | ".join(f"n={r['n']}, V degree {r['degree']}"
+                                           for r in rep["cases"]) + " |")
+    lines.append("|---|" + "---:|" * len(rep["cases"]))
+    for name in names:
+        cells = [f"{r['stages'][name]['wall_s']:.3f} / {r['stages'][name]['cpu_s']:.3f}"
+                 for r in rep["cases"]]
+        lines.append(f"| {name} | " + " | ".join(cells) + " |")
+    lines.append("| numba imported | " + " | ".join("yes" if r["numba"] else "no"
+                                                     for r in rep["cases"]) + " |")
+    lines += ["", "Inside the first solve (wall, `HJIResult.timings`):", "",
+              "| case | " + " | ".join(rep["cases"][-1]["solve_parts_wall_s"]) + " |",
+              "|---|" + "---:|" * len(rep["cases"][-1]["solve_parts_wall_s"])]
+    for r in rep["cases"]:
+        parts = r["solve_parts_wall_s"]
+        lines.append(f"| n={r['n']}, V degree {r['degree']} | " + " | ".join(
+            f"{parts[k]:.3f}" if k in parts else "" for k in rep["cases"][-1]["solve_parts_wall_s"])
+            + " |")
+    nb = rep["numba_fixed_price"]
+    lines += ["", f"numba's fixed price in a separate process: `import numba` "
+                  f"{nb['import_wall']:.3f} s wall / {nb['import_cpu']:.3f} s CPU, then loading "
+                  f"the first cached kernel {nb['first_kernel_wall']:.3f} / "
+                  f"{nb['first_kernel_cpu']:.3f} s.", ""]
+    return "\n".join(lines)
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=5, help="runs per case (median; >= 5)")
@@ -108,7 +250,12 @@ def main() -> int:
     ap.add_argument("--before", default="auto",
                     help="git revision to compare with ('auto': merge base with main; "
                          "'none': no comparison)")
+    ap.add_argument("--phases", action="store_true",
+                    help="instead: the stages of whole-process hji runs (n = 4 .. 18) into "
+                         "bench/results/startup_phases.{json,md}")
     args = ap.parse_args()
+    if args.phases:
+        return phases(args)
     ns, degs = ((4, 8), (4, 5)) if args.quick else ((4, 8, 12, 18), (4, 5, 6))
     env_start = environment()  # load average at the start
     versions: dict[str, Path] = {"after": ROOT / "src"}

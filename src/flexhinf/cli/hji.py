@@ -6,8 +6,9 @@ import argparse
 import json
 import math
 import sys
+from collections.abc import Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Literal
 
 from ..exceptions import ArgumentError, OutputPathError, ShapeError
 from ._common import dump_json
@@ -116,7 +117,8 @@ def _load_points(path: str, n: int) -> np.ndarray:
     return X
 
 
-def _poly_text(pm: PolyMap, names: tuple[str, ...], label: str, max_terms: int) -> list[str]:
+def _poly_text(pm: PolyMap, names: Sequence[str], label: Sequence[str],
+               max_terms: int) -> list[str]:
     import numpy as np
 
     lines = []
@@ -149,7 +151,7 @@ def run(args: argparse.Namespace) -> int:
                             f"coefficients written by --output FILE; without --output nothing "
                             f"is written (the JSON / text summary has no coefficient layout) "
                             f"-- add --output FILE or drop --convention")
-    convention = args.convention or "monomial"
+    convention: Literal["monomial", "kronecker"] = args.convention or "monomial"
     if args.output:  # (solution_files only when asked: it imports the atomic writer)
         from ..hji.solution_files import check_output_path
 

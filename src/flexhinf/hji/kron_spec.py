@@ -25,7 +25,7 @@ expected.  Sizes are checked from the file headers first (:mod:`flexhinf.hji.spe
 from __future__ import annotations
 
 import re
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Literal
@@ -135,14 +135,22 @@ def load_kronecker_file(path: str | Path, *, variables: Mapping[str, str] | None
         if theirs not in present:
             raise SpecError(f"{p.name}: --var {ours}={theirs}: the file has no variable "
                             f"{theirs!r} (it holds {', '.join(sorted(present)) or 'none'})")
-    arrs = {ours_of(k): v for k, v in f.arrays.items()}
-    unsupported = {ours_of(k): c for k, c in f.unsupported.items()}
-    used = {ours_of(k): k for k in (*f.arrays, *f.unsupported)}
+    # every name read was accepted by ours_of, so it maps to one of ours (never None)
+    arrs = {_ours(ours_of, k): v for k, v in f.arrays.items()}
+    unsupported = {_ours(ours_of, k): c for k, c in f.unsupported.items()}
+    used = {_ours(ours_of, k): k for k in (*f.arrays, *f.unsupported)}
     problem = problem_from_arrays(arrs, p.name, convention=convention,
                                   unsupported=unsupported, file_names=used,
                                   ignored=f.ignored)
     return LoadedSpec(problem, convention, VALUE_SCALE[convention],
                       {k: used[k] for k in sorted(used)}, tuple(sorted(f.ignored)))
+
+
+def _ours(ours_of: Callable[[str], str | None], name: str) -> str:
+    """Our name of the file's variable ``name`` (read only when ``ours_of`` accepted it)."""
+    ours = ours_of(name)
+    assert ours is not None, name
+    return ours
 
 
 def problem_from_arrays(arrs: Mapping[str, object], source: str, *,
@@ -170,9 +178,9 @@ def problem_from_arrays(arrs: Mapping[str, object], source: str, *,
                             f"G1, G2, ... and state-dependent costs q3, q4, ... are not "
                             f"supported (the input matrix is B, the state cost x'Qx)")
         for k in [k for k in (*keys, *unsupported) if k.startswith("N")]:
-            fk = "F" + k[1:]
-            if fk in arrs or fk in unsupported:
-                raise SpecError(f"{source}: both {k} and {fk} given; they name the same "
+            fname = "F" + k[1:]
+            if fname in arrs or fname in unsupported:
+                raise SpecError(f"{source}: both {k} and {fname} given; they name the same "
                                 f"coefficient (QQR's N{k[1:]} is PPR's F{k[1:]})")
         arrs = {("F" + k[1:] if k.startswith("N") else k): v for k, v in arrs.items()}
         unsupported = {("F" + k[1:] if k.startswith("N") else k): v

@@ -111,7 +111,7 @@ def _encode(data: dict[str, object], suffix: str) -> bytes:
     if suffix == ".json":
         def js(v: object) -> object:
             return v.tolist() if isinstance(v, np.ndarray) else v
-        gamma = data["gamma"]
+        gamma = float(data["gamma"])  # type: ignore[arg-type]  # a float by construction
         body = {k: js(v) for k, v in data.items()}
         body["gamma"] = gamma if math.isfinite(gamma) else "inf"
         return (json.dumps(body, indent=1) + "\n").encode()
@@ -119,11 +119,11 @@ def _encode(data: dict[str, object], suffix: str) -> bytes:
     if suffix == ".npz":
         arrs = {k: (np.asarray(v) if not isinstance(v, list) else np.array(v, dtype=str))
                 for k, v in data.items()}
-        np.savez(buf, **arrs)
+        np.savez(buf, **arrs)  # type: ignore[arg-type]  # numpy's stub: allow_pickle kw
     else:
         import scipy.io
 
-        mat = {}
+        mat: dict[str, object] = {}
         for k, v in data.items():
             if isinstance(v, list):  # names: a MATLAB cell array of char
                 cell = np.empty((1, len(v)), dtype=object)

@@ -70,6 +70,7 @@ from ..series.monomials import MAX_DEGREE, count, derivative_table, parent_table
 from ..series.series import CHUNK_ELEMENTS, block_contract, block_gradient, block_mul
 from ..validation import as_float_array, check_scalar
 from . import _riccati
+from ._riccati import RiccatiResult
 from .lie import LieSolver
 from .problem import HJIProblem, quadratic_block
 
@@ -212,7 +213,7 @@ class HJIResult:
     residual: ResidualReport | None
     timings: dict
     convention: str
-    riccati: object
+    riccati: RiccatiResult
     state_names: tuple[str, ...]
     control_names: tuple[str, ...]
     disturbance_names: tuple[str, ...]
@@ -349,10 +350,11 @@ class _State:
         C0 = self.C[0]
         for a in range(1, min(pmax, m - self.Cmin[0]) + 1):
             e = m - a
-            if self.p[a] is None or e > C0.order or C0.blocks[e] is None:
+            pa = self.p[a]
+            cb = C0.blocks[e] if e <= C0.order else None
+            if pa is None or cb is None:
                 continue
-            cb = C0.blocks[e]
-            terms.append((self.p[a], a, cb.reshape(cb.shape[0], -1), e))
+            terms.append((pa, a, cb.reshape(cb.shape[0], -1), e))
         for b in range(1, len(self.C)):
             for d in range(1, m - b + 1):
                 e = m - d
@@ -366,14 +368,16 @@ class _State:
         wts = np.concatenate([np.ones(self.m), -g2 * np.ones(self.r)])
         for a in range(1, m):
             e = m - a
-            if a > umax or e > umax or self.uw[a] is None or self.uw[e] is None:
+            ua, ue = self.uw[a], self.uw[e]
+            if a > umax or e > umax or ua is None or ue is None:
                 continue
-            terms.append((self.uw[a] * wts, a, self.uw[e], e))
+            terms.append((ua * wts, a, ue, e))
         out = bilinear_sum(n, m, terms, track)
-        if m <= q.order and q.blocks[m] is not None:
-            out += q.blocks[m]
+        qm = q.blocks[m] if m <= q.order else None
+        if qm is not None:
+            out += qm
             if track is not None:
-                track.append(float(np.max(np.abs(q.blocks[m]))))
+                track.append(float(np.max(np.abs(qm))))
         return out
 
     def hamiltonian_increment(self, m: int, gamma: float, track: list) -> np.ndarray:
@@ -402,21 +406,23 @@ class _State:
                 s = None
                 for a in (m - 1, m):
                     e = d - a
-                    if a > self.k or e < 0 or e > Cb.order or self.p[a] is None:
+                    pa = self.p[a]
+                    if a > self.k or e < 0 or e > Cb.order or pa is None:
                         continue
                     cb = Cb.blocks[e]
                     if cb is None:
                         continue
-                    s = block_contract(n, self.p[a], a, cb, e, "k,kj->j", out=s)
+                    s = block_contract(n, pa, a, cb, e, "k,kj->j", out=s)
                 if s is None:
                     continue
                 term = block_contract(n, s, d, Pb, m - d, "j,j->")
                 track.append(float(np.max(np.abs(term), initial=0.0)))
                 out += term
-        if len(self.C) > 1 and m - 1 < len(self.Pw[1]) and self.uw[m - 1] is not None:
+        um1 = self.uw[m - 1]
+        if len(self.C) > 1 and m - 1 < len(self.Pw[1]) and um1 is not None:
             s1 = self.s_block(1, 1, pmax=1)
             if s1 is not None:
-                term = block_contract(n, s1, 1, self.uw[m - 1], m - 1, "j,j->")
+                term = block_contract(n, s1, 1, um1, m - 1, "j,j->")
                 track.append(float(np.max(np.abs(term), initial=0.0)))
                 out += term
         g2 = 0.0 if math.isinf(gamma) else gamma**2
@@ -634,8 +640,10 @@ def solve_hji(problem: HJIProblem | str | Mapping, *, gamma: float | None, order
     # ---------------------------------------------------------------- results
     Vs = Series(n, k + 1, st.V[:k + 2], shape=())
     uw = Series(n, k, [None] + st.uw[1:k + 1], shape=(nc,))
-    ctrl = uw[:m].map_components(problem.control_map) if m else Series.zeros(n, k, (0,))
-    dist = uw[m:].map_components(problem.disturbance_map) if r else Series.zeros(n, k, (0,))
+    ctrl = (uw[:m].map_components(_weight_map(problem.control_map, m)) if m
+            else Series.zeros(n, k, (0,)))
+    dist = (uw[m:].map_components(_weight_map(problem.disturbance_map, r)) if r
+            else Series.zeros(n, k, (0,)))
 
     rep = None
     status, msg = "ok", f"order {k} solution; {ric.message}"
@@ -687,6 +695,12 @@ def solve_hji(problem: HJIProblem | str | Mapping, *, gamma: float | None, order
         disturbance_names=problem.disturbance_names, status=status, message=msg)
 
 
+def _weight_map(M: np.ndarray | None, k: int) -> np.ndarray:
+    """The (k, k) input weight map of a problem (``HJIProblem.__post_init__`` sets it; None
+    only types the field, it stands for the identity)."""
+    return np.eye(k) if M is None else M
+
+
 def input_powers(c: Series, bmax: int) -> list[Series]:
     """``[c^[0], ..., c^[bmax]]``: all monomials of degree b in the components of the vector
     series c (components ordered like :func:`~flexhinf.series.monomials.exponents`)."""
@@ -705,13 +719,14 @@ def compose_dynamics(problem: HJIProblem, u: Series, w: Series | None, order: in
     original input units (``w = None``: w = 0)."""
     n, m, r = problem.n, problem.m, problem.r
     C = problem.split(order)
-    Tu_inv = np.linalg.inv(problem.control_map) if m else np.zeros((0, 0))
+    Tu_inv = np.linalg.inv(_weight_map(problem.control_map, m)) if m else np.zeros((0, 0))
     ut = u.truncate(order).map_components(Tu_inv) if m else Series.zeros(n, order, (0,))
     if r:
         if w is None:
             wt = Series.zeros(n, order, (r,))
         else:
-            wt = w.truncate(order).map_components(np.linalg.inv(problem.disturbance_map))
+            wt = w.truncate(order).map_components(
+                np.linalg.inv(_weight_map(problem.disturbance_map, r)))
     else:
         wt = Series.zeros(n, order, (0,))
     c = Series.concat([ut, wt]) if (m + r) else Series.zeros(n, order, (0,))

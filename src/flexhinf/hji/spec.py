@@ -54,10 +54,12 @@ from .problem import HJIProblem, split_joint
 from .spec_files import MAX_SPEC_BYTES, read_toml
 
 if TYPE_CHECKING:
-    from .measurement import Measurement
+    import sympy as sp
 
-#: SymPy, imported on first use: a .mat / .npz spec (Kronecker arrays) never needs it
-sp = deferred_module("sympy")
+    from .measurement import Measurement
+else:
+    #: SymPy, imported on first use: a .mat / .npz spec (Kronecker arrays) never needs it
+    sp = deferred_module("sympy")
 #: functions allowed in spec expressions (all unary): name -> the SymPy function
 FUNCTIONS = DeferredNames("sympy", ("sin", "cos", "tan", "exp", "log", "sqrt", "atan", "asin",
                                     "acos", "sinh", "cosh", "tanh", "atanh", "asinh"))

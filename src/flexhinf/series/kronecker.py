@@ -120,7 +120,7 @@ def kronecker_to_series(blocks: dict[int, np.ndarray], n: int, *, scalar: bool) 
     p = {m.shape[1] for m in mono.values()}
     if len(p) != 1:
         raise ShapeError(f"blocks: the degrees have different numbers of components {sorted(p)}")
-    bl = [None] * (order + 1)
+    bl: list[np.ndarray | None] = [None] * (order + 1)
     for k, m in mono.items():
         bl[k] = m[:, 0] if scalar else m
     if scalar and p != {1}:

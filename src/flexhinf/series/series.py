@@ -138,7 +138,7 @@ def block_contract(n: int, A: np.ndarray, a: int, B: np.ndarray, b: int, subscri
         width = max(1, o2.shape[1])
         step = max(1, CHUNK_ELEMENTS // max(1, Na * width))
         P = _threads_for(table.size * width)
-        buf = np.zeros((P,) + o2.shape, dtype=o2.dtype) if P > 1 else None
+        tbuf = np.zeros((P,) + o2.shape, dtype=o2.dtype) if P > 1 else None
         for t0 in range(0, Nb, step):
             t1 = min(Nb, t0 + step)
             if first:  # (Na, chunk, *rest_b)
@@ -147,16 +147,16 @@ def block_contract(n: int, A: np.ndarray, a: int, B: np.ndarray, b: int, subscri
             else:  # (Na, *rest_a, chunk) -> view (Na, chunk, rest_a)
                 vals = np.tensordot(A, B[t0:t1], axes=([1], [1]))
                 v3 = np.moveaxis(vals.reshape(Na, -1, t1 - t0), 2, 1)
-            if buf is not None:
+            if tbuf is not None:
                 from . import _kernels_threads as KT
 
-                KT.scatter_table_threads(buf, table[:, t0:t1], v3)
+                KT.scatter_table_threads(tbuf, table[:, t0:t1], v3)
             else:
                 K.scatter_table(o2, table[:, t0:t1], v3)
-        if buf is not None:
+        if tbuf is not None:
             from . import _kernels_threads as KT
 
-            KT.reduce_buffers(o2, buf)
+            KT.reduce_buffers(o2, tbuf)
         return out
     vals = np.einsum(f"S{la},T{lb}->ST{res}", A, B, optimize=True)
     _scatter(n, a, b, np.ascontiguousarray(vals), out)
@@ -234,7 +234,7 @@ class Series:
         self.shape = tuple(shape)
         if dtype is None:
             dtype = found_dtype if found_dtype is not None else np.float64
-        self.dtype = np.dtype(dtype)
+        self.dtype = np.dtype(dtype)  # type: ignore[call-overload]  # any dtype-like
         self.blocks = bl
 
     # ----------------------------------------------------------- construction
@@ -314,9 +314,10 @@ class Series:
     # ----------------------------------------------------------------- access
     def block(self, d: int) -> np.ndarray:
         """Block of degree ``d`` as an array (zeros if absent)."""
-        if d < 0 or d > self.order or self.blocks[d] is None:
+        blk = self.blocks[d] if 0 <= d <= self.order else None
+        if blk is None:
             return np.zeros((count(self.nvars, d),) + self.shape, dtype=self.dtype)
-        return self.blocks[d]
+        return blk
 
     @property
     def mindeg(self) -> int:
@@ -411,12 +412,12 @@ class Series:
         if o is None:
             c = np.asarray(other)
             shape = np.broadcast_shapes(self.shape, c.shape)
-            blocks = [None if b is None else np.broadcast_to(_align(b, shape),
-                                                             b.shape[:1] + shape)
-                      for b in self.blocks]
+            cblocks: list[Block] = [
+                None if b is None else np.broadcast_to(_align(b, shape), b.shape[:1] + shape)
+                for b in self.blocks]
             b0 = _align(self.block(0), shape) + c
-            blocks[0] = np.broadcast_to(b0, (1,) + shape).copy()
-            return Series(self.nvars, self.order, blocks, shape=shape,
+            cblocks[0] = np.broadcast_to(b0, (1,) + shape).copy()
+            return Series(self.nvars, self.order, cblocks, shape=shape,
                           dtype=np.result_type(self.dtype, c.dtype))
         order = min(self.order, o.order)
         shape = np.broadcast_shapes(self.shape, o.shape)
@@ -426,6 +427,7 @@ class Series:
             if a is None and b is None:
                 blocks.append(None)
             elif a is None:
+                assert b is not None
                 blocks.append(np.broadcast_to(_align(b, shape), b.shape[:1] + shape).copy())
             elif b is None:
                 blocks.append(np.broadcast_to(_align(a, shape), a.shape[:1] + shape).copy())
@@ -502,9 +504,11 @@ class Series:
                 if B is None:
                     continue
                 d = a + b
-                if out[d] is None:
-                    out[d] = np.zeros((count(n, d),) + shape, dtype=dtype)
-                kernel(n, A, a, B, b, out[d])  # type: ignore[operator]
+                od = out[d]
+                if od is None:
+                    od = out[d] = np.zeros((count(n, d),) + shape,
+                                           dtype=dtype)  # type: ignore[call-overload]
+                kernel(n, A, a, B, b, od)  # type: ignore[operator]
         return Series(n, order, out, shape=shape, dtype=dtype)
 
     def dot(self, other: Series) -> Series:

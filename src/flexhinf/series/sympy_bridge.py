@@ -50,6 +50,7 @@ def _evaluate(expr: sp.Expr, env: Mapping[sp.Symbol, Series], nvars: int, order:
     hit = memo.get(expr)
     if hit is not None:
         return hit
+    res: Series | float
     if expr.is_Symbol:
         if expr not in env:
             raise UnsupportedExpressionError(f"unknown symbol {expr}")
