@@ -12,6 +12,7 @@ for the HJI problem.
 from __future__ import annotations
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..linear import riccati as _lin
 from ..linear.checks import check_no_imaginary_unobservable
@@ -22,17 +23,19 @@ __all__ = ["GammaResult", "RiccatiResult", "check_axis_detectable", "check_stabi
            "optimal_gamma", "solve_hinf_riccati"]
 
 
-def _k(F: object, K: object) -> object:
+def _k(F: ArrayLike, K: ArrayLike | None) -> ArrayLike:
     return np.zeros((np.asarray(F).shape[0], 0)) if K is None else K
 
 
-def solve_hinf_riccati(F: object, G: object, K: object, J: object, gamma: float, *,
+def solve_hinf_riccati(F: ArrayLike, G: ArrayLike, K: ArrayLike | None, J: ArrayLike,
+                       gamma: float, *,
                        check_rtol: float = 1e-7) -> RiccatiResult:
     """:func:`flexhinf.linear.riccati.solve_hinf_riccati` (``K = None``: no disturbance)."""
     return _lin.solve_hinf_riccati(F, G, _k(F, K), J, gamma, check_rtol=check_rtol)
 
 
-def optimal_gamma(F: object, G: object, K: object, J: object, *, rtol: float = 1e-6,
+def optimal_gamma(F: ArrayLike, G: ArrayLike, K: ArrayLike | None, J: ArrayLike, *,
+                  rtol: float = 1e-6,
                   check_rtol: float = 1e-7, max_iter: int = 200) -> GammaResult:
     """:func:`flexhinf.linear.riccati.optimal_gamma` (``K = None``: no disturbance)."""
     return _lin.optimal_gamma(F, G, _k(F, K), J, rtol=rtol, check_rtol=check_rtol,

@@ -42,6 +42,7 @@ import math
 import re
 from collections.abc import Mapping, Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -49,12 +50,16 @@ from .._lazy import DeferredNames, deferred_module
 from ..exceptions import ArgumentError, ProblemTooLargeError, SpecError
 from ..series import Series
 from .kron_spec import LoadedSpec, SpecConvention, load_kronecker_file, problem_from_arrays
-from .measurement import Measurement, measurement_from_mapping
 from .problem import HJIProblem, split_joint
 from .spec_files import MAX_SPEC_BYTES, read_toml
 
-#: SymPy, imported on first use: a .mat / .npz spec (Kronecker arrays) never needs it
-sp = deferred_module("sympy")
+if TYPE_CHECKING:
+    import sympy as sp
+
+    from .measurement import Measurement
+else:
+    #: SymPy, imported on first use: a .mat / .npz spec (Kronecker arrays) never needs it
+    sp = deferred_module("sympy")
 #: functions allowed in spec expressions (all unary): name -> the SymPy function
 FUNCTIONS = DeferredNames("sympy", ("sin", "cos", "tan", "exp", "log", "sqrt", "atan", "asin",
                                     "acos", "sinh", "cosh", "tanh", "atanh", "asinh"))
@@ -562,5 +567,7 @@ def read_measurement(path: str | Path, *, states: Sequence[str],
     if "measurement" not in data:
         raise SpecError(f"{p.name}: no [measurement] table (keys found: "
                         f"{', '.join(sorted(data)) or 'none'})")
+    from .measurement import measurement_from_mapping
+
     return measurement_from_mapping(data["measurement"], states=list(states),
                                     disturbances=list(disturbances), source=p.name)

@@ -24,6 +24,7 @@ from numpy.typing import ArrayLike, DTypeLike
 
 from . import _kernels as K
 from .monomials import (
+    MAX_DEGREE,
     count,
     derivative_table,
     exponents,
@@ -419,12 +420,12 @@ class Series:
         if o is None:
             c = np.asarray(other)
             shape = np.broadcast_shapes(self.shape, c.shape)
-            blocks = [None if b is None else np.broadcast_to(_align(b, shape),
-                                                             b.shape[:1] + shape)
-                      for b in self.blocks]
+            cblocks: list[Block] = [
+                None if b is None else np.broadcast_to(_align(b, shape), b.shape[:1] + shape)
+                for b in self.blocks]
             b0 = _align(self.block(0), shape) + c
-            blocks[0] = np.broadcast_to(b0, (1,) + shape).copy()
-            return Series(self.nvars, self.order, blocks, shape=shape,
+            cblocks[0] = np.broadcast_to(b0, (1,) + shape).copy()
+            return Series(self.nvars, self.order, cblocks, shape=shape,
                           dtype=np.result_type(self.dtype, c.dtype))
         order = min(self.order, o.order)
         shape = np.broadcast_shapes(self.shape, o.shape)
@@ -656,7 +657,10 @@ class Series:
         p = C.shape[1]
         shp = (p,) if shape is None else tuple(shape)
         blocks: list[Block] = [None] * (order + 1)
-        for d in np.unique(degs):
+        # the distinct degrees; bincount rather than np.unique, whose first call imports
+        # numpy.ma (tens of ms of a whole-process command)
+        small = degs.size and int(degs.max()) <= 4 * MAX_DEGREE
+        for d in np.flatnonzero(np.bincount(degs)) if small else np.unique(degs):
             if d > order:
                 continue
             sel = degs == d
