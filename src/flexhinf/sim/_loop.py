@@ -28,6 +28,10 @@ The loop evaluated is::
     u = sat(Cc eta + Dc s + p([s, eta]));  tau = u + d(t)
     x' = arm(x, tau) or Ap x + Bp tau;  eta' = F eta + G s + q([s, eta])
 
+For a polynomial dynamic controller, q and p are one map [q; p] on one monomial tree
+(:func:`_dyn_eval`: the monomials of [s, eta] evaluated once per right-hand side, dense
+output columns as one fused axpy, sparse ones as (node, output, value) triples).
+
 The integrator is the Dormand-Prince 5(4) pair with the error norm and step-size control
 of Hairer, Norsett & Wanner (II.4), the same as ``scipy.integrate.solve_ivp(method="RK45")``:
 ``err = rms(e_i / (atol + rtol max(|y_i|, |y_new_i|)))``, accepted when ``err <= 1``;
@@ -56,7 +60,9 @@ from ._protocol import (
     H_M_DESIGN,
     H_MEAS_KIND,
     H_N_COORDS,
+    H_N_DDENSE,
     H_N_DPOLY,
+    H_N_DSPARSE,
     H_N_ETA,
     H_N_MEAS,
     H_N_PLANT,
@@ -75,9 +81,13 @@ from ._protocol import (
     O_COEF,
     O_DC,
     O_DCOEF,
+    O_DCOLS,
     O_DN,
     O_DP,
     O_DPAR,
+    O_DSC,
+    O_DSJ,
+    O_DSK,
     O_DT,
     O_DV,
     O_DVAR,
@@ -174,10 +184,11 @@ P_ = np.array([
 
 @njit(cache=True)
 def work_size(il):
-    """Length of the scratch array: c, s, w, r, xt, poly values, u, mass denominator (last)."""
+    """Length of the scratch array: c, s, w, r, xt, poly values, dynamic-map node values,
+    its dense accumulators and outputs, u, mass denominator (last)."""
     nq = il[H_N_PLANT] // 2 if il[H_PLANT_KIND] == PLANT_ARM else 1
     return (2 * il[H_N_COORDS] + 2 * il[H_N_MEAS] + il[H_N_ETA] + nq + max(il[H_N_POLY], 1)
-            + max(il[H_N_DPOLY], 1) + 2)
+            + max(il[H_N_DPOLY], 1) + il[H_N_DDENSE] + il[H_N_ETA] + 1 + 2)
 
 
 @njit(cache=True)
@@ -310,29 +321,34 @@ def _tree_eval(par, var, coef, s, val):
 
 
 @njit(cache=True)
-def _tree_eval_vec(par, var, coef, s, val, out):
-    """out[j] += sum_k coef[j, k] value_k over the monomial tree; ``coef`` is stored
-    transposed, (q, K) row-major, so that each output is one contiguous dot product (four
-    partial sums, a fixed order: deterministic)."""
+def _dyn_eval(par, var, s, val, dcoef, cols, sk, sj, sc, acc, out):
+    """The dynamic map [q; p]([s, eta]) into ``out`` (n_eta + 1 values, overwritten).
+
+    One pass over the monomial tree (value_k = value_par[k] * s[var[k]], one multiplication
+    per node) fused with the dense outputs: ``acc[j] += dcoef[k, j] value_k`` for the
+    ``cols.shape[0]`` dense output columns (``dcoef`` (K, n_dense) row-major, so the inner
+    loop is a contiguous axpy that the compiler vectorises without reordering any sum: each
+    output is summed in node order); then the sparse outputs from their (node ``sk``,
+    output ``sj``, value ``sc``) triples.  Cost: K multiplications, K n_dense multiply-adds
+    and one multiply-add per sparse entry (instead of K (n_eta + 1) for a dense map).
+    """
     K = par.shape[0]
+    nd = cols.shape[0]
+    for j in range(nd):
+        acc[j] = 0.0
+    for j in range(out.shape[0]):
+        out[j] = 0.0
     for k in range(K):
         p = par[k]
-        val[k] = 1.0 if p < 0 else val[p] * s[var[k]]
-    K4 = K - K % 4
-    for j in range(out.shape[0]):
-        o = j * K
-        a0 = 0.0
-        a1 = 0.0
-        a2 = 0.0
-        a3 = 0.0
-        for k in range(0, K4, 4):
-            a0 += coef[o + k] * val[k]
-            a1 += coef[o + k + 1] * val[k + 1]
-            a2 += coef[o + k + 2] * val[k + 2]
-            a3 += coef[o + k + 3] * val[k + 3]
-        for k in range(K4, K):
-            a0 += coef[o + k] * val[k]
-        out[j] += (a0 + a1) + (a2 + a3)
+        v = 1.0 if p < 0 else val[p] * s[var[k]]
+        val[k] = v
+        o = k * nd
+        for j in range(nd):
+            acc[j] += dcoef[o + j] * v
+    for j in range(nd):
+        out[cols[j]] += acc[j]
+    for e in range(sk.shape[0]):
+        out[sj[e]] += sc[e] * val[sk[e]]
 
 
 @njit(cache=True)
@@ -372,6 +388,8 @@ def loop_eval(t, z, fl, il, cw, scale, dz, wk):
     oxt = orr + nq
     ov = oxt + nc
     odv = ov + max(il[H_N_POLY], 1)
+    oda = odv + max(il[H_N_DPOLY], 1)
+    odo = oda + il[H_N_DDENSE]
     coordinates(z, fl, il, wk, oc, oxt)
     r, rd = signal_eval(t, fl, il[O_RP], il[O_RT], il[O_RN], il[O_RV])
     r *= scale
@@ -389,6 +407,17 @@ def loop_eval(t, z, fl, il, cw, scale, dz, wk):
         u_raw += fl[oCc + i] * z[n + i]
     for i in range(n_meas):
         u_raw += fl[oDc + i] * wk[os_ + i]
+    nd = il[H_N_DPOLY]
+    if nd > 0:  # dynamic map: eta' terms into wk[odo:odo + n_eta], torque term after them
+        ndd, nsp = il[H_N_DDENSE], il[H_N_DSPARSE]
+        oK, oS_ = il[O_DSK], il[O_DSJ]
+        _dyn_eval(il[il[O_DPAR]:il[O_DPAR] + nd], il[il[O_DVAR]:il[O_DVAR] + nd],
+                  wk[ow:ow + n_meas + n_eta], wk[odv:odv + nd],
+                  fl[il[O_DCOEF]:il[O_DCOEF] + nd * ndd],
+                  il[il[O_DCOLS]:il[O_DCOLS] + ndd], il[oK:oK + nsp], il[oS_:oS_ + nsp],
+                  fl[il[O_DSC]:il[O_DSC] + nsp], wk[oda:oda + ndd],
+                  wk[odo:odo + n_eta + 1])
+        u_raw += wk[odo + n_eta]
     nn = il[H_N_POLY]
     if nn > 0:
         u_raw += _tree_eval(il[il[O_PAR]:il[O_PAR] + nn], il[il[O_VAR]:il[O_VAR] + nn],
@@ -426,11 +455,9 @@ def loop_eval(t, z, fl, il, cw, scale, dz, wk):
         for j in range(n_meas):
             acc += fl[oG + i * n_meas + j] * wk[os_ + j]
         dz[n + i] = acc
-    nd = il[H_N_DPOLY]
     if nd > 0:
-        _tree_eval_vec(il[il[O_DPAR]:il[O_DPAR] + nd], il[il[O_DVAR]:il[O_DVAR] + nd],
-                       fl[il[O_DCOEF]:il[O_DCOEF] + nd * n_eta], wk[ow:ow + n_meas + n_eta],
-                       wk[odv:odv + nd], dz[n:n + n_eta])
+        for i in range(n_eta):
+            dz[n + i] += wk[odo + i]
     return u, u_raw, r
 
 

@@ -46,15 +46,17 @@ H_M_DESIGN = 6        #: modes of the design model (design / modal measurements)
 H_TORQUE_MODE = 7     #: TORQUE_SATURATE or TORQUE_STOP
 H_PERT_ON = 8         #: 1: time-varying parametric perturbation (5.6.1) active
 H_N_POLY = 9          #: nodes of the output polynomial p([s, eta]) (scalar torque)
-H_N_DPOLY = 10        #: nodes of the state polynomial q([s, eta]) (n_eta outputs)
+H_N_DPOLY = 10        #: nodes of the dynamic map [q; p]([s, eta]) (n_eta + 1 outputs)
 H_NOISE_KIND = 11     #: NOISE_NONE or NOISE_LINEAR
 H_NOISE_SAMPLES = 12  #: number of noise samples (rows of block ``noise``)
-N_HEADER = 13
+H_N_DDENSE = 13       #: dense output columns of the dynamic map (block ``dcoef``, ``dcols``)
+H_N_DSPARSE = 14      #: sparse entries of the dynamic map (blocks ``dsk``, ``dsj``, ``dsc``)
+N_HEADER = 15
 
 #: header fields in slot order (names of :class:`Header`)
 HEADER = ("plant_kind", "n_plant", "meas_kind", "n_coords", "n_meas", "n_eta", "m_design",
           "torque_mode", "perturbation_on", "n_poly", "n_dpoly", "noise_kind",
-          "noise_samples")
+          "noise_samples", "n_ddense", "n_dsparse")
 
 # codes held in the header
 PLANT_ARM = 0
@@ -72,7 +74,11 @@ MEAS_CODES = {"physical": MEAS_PHYSICAL, "design": MEAS_DESIGN, "modal": MEAS_MO
 #: blocks; float blocks live in ``fl``, :data:`INT_BLOCKS` in ``il``.  Meaning:
 #: fp (FP_*), pert (PERT_*), Ap/Bp linear plant, Md0/Nd/tipd design-model blocks (5.3),
 #: Td modal transformation (6.7), Sel/er/erd measurement, F/G/Cc/Dc linear controller part,
-#: coef (K,) output polynomial, dcoef (n_eta, K2) state polynomial (transposed, row-major),
+#: coef (K,) output polynomial; the dynamic map [q; p]([s, eta]) of a polynomial dynamic
+#: controller (n_eta + 1 outputs: eta' terms, then the torque; then ``coef`` is empty) on
+#: the tree dparent/dvar (K2 nodes): dcoef (K2, n_ddense) row-major the dense output columns,
+#: dcols (n_ddense,) their output indices, dsk/dsj/dsc (n_dsparse,) the other outputs'
+#: nonzero coefficients as (node, output, value) triples;
 #: ref_*/dist_* signals (ref_n/dist_n: table lengths, not blocks), M0_*/N_* payload split
 #: of the mass matrix, tipp tip row Phi_e / L0, valid (VALID_*), pw/M0fi Sherman-Morrison
 #: payload update, noise (noise_samples, n_meas) held noise, parent/var and dparent/dvar
@@ -80,15 +86,15 @@ MEAS_CODES = {"physical": MEAS_PHYSICAL, "design": MEAS_DESIGN, "modal": MEAS_MO
 BLOCKS = ("fp", "pert", "Ap", "Bp", "Md0", "Nd", "tipd", "Td", "Sel", "er", "erd", "F", "G",
           "Cc", "Dc", "coef", "ref_p", "ref_t", "ref_n", "ref_v", "dist_p", "dist_t", "dist_n",
           "dist_v", "M0_fixed", "M0_per", "N_fixed", "N_per", "tipp", "valid", "pw", "M0fi",
-          "dcoef", "noise", "parent", "var", "dparent", "dvar")
+          "dcoef", "noise", "dsc", "parent", "var", "dparent", "dvar", "dcols", "dsk", "dsj")
 COUNT_SLOTS = ("ref_n", "dist_n")
-INT_BLOCKS = ("parent", "var", "dparent", "dvar")
+INT_BLOCKS = ("parent", "var", "dparent", "dvar", "dcols", "dsk", "dsj")
 FLOAT_BLOCKS = tuple(b for b in BLOCKS if b not in COUNT_SLOTS and b not in INT_BLOCKS)
 
 (O_FP, O_PERT, O_AP, O_BP, O_MD0, O_ND, O_TIPD, O_TD, O_SEL, O_ER, O_ERD, O_F, O_G, O_CC,
  O_DC, O_COEF, O_RP, O_RT, O_RN, O_RV, O_DP, O_DT, O_DN, O_DV, O_M0F, O_M0P, O_NF, O_NP,
- O_TIPP, O_VALID, O_PW, O_M0FI, O_DCOEF, O_NOISE, O_PAR, O_VAR, O_DPAR, O_DVAR) = range(
-    N_HEADER, N_HEADER + len(BLOCKS))
+ O_TIPP, O_VALID, O_PW, O_M0FI, O_DCOEF, O_NOISE, O_DSC, O_PAR, O_VAR, O_DPAR, O_DVAR,
+ O_DCOLS, O_DSK, O_DSJ) = range(N_HEADER, N_HEADER + len(BLOCKS))
 N_IL_HEAD = N_HEADER + len(BLOCKS)
 
 # ----------------------------------------------------------------- fields inside blocks
@@ -132,6 +138,8 @@ class Header:
     n_dpoly: int = 0
     noise_kind: int = NOISE_NONE
     noise_samples: int = 0
+    n_ddense: int = 0
+    n_dsparse: int = 0
 
 
 assert tuple(f.name for f in fields(Header)) == HEADER

@@ -37,6 +37,7 @@ from . import _loop
 from . import _protocol as P_
 from .controllers import ControllerForm, Measurement, as_controller
 from .noise import MeasurementNoise
+from .polynomial import PackedPolynomial, empty_polynomial, pack_polynomial
 from .signals import Signal, as_signal
 from .status import DEFLECTION_BOUND, MASS_MARGIN, REACHED_END, RunStatus, SettleSpec
 
@@ -251,6 +252,9 @@ class ClosedLoop:
         elif meas.kind == "modal":
             blocks["Td"] = meas.modal_model.T  # type: ignore[attr-defined]
         P, Q = f.poly, f.dpoly
+        dyn = _dynamic_map_blocks(P, Q, f.n_states)
+        if dyn is not None:  # the torque polynomial is the last output of the dynamic map
+            P = empty_polynomial(P.n_vars)
         rp, rt, rv = self.reference.packed()
         dp, dt, dv = self.disturbance.packed()
         nz = self.noise
@@ -258,21 +262,27 @@ class ClosedLoop:
             fp=np.r_[self.torque_limit, payload, 1e6, math.inf, fp_tail], pert=pert,
             Sel=meas.select, er=meas.e_ref, erd=meas.e_ref_rate, F=f.F, G=f.G, Cc=f.Cc,
             Dc=f.Dc, coef=P.coef[:, 0] if P.coef.size else np.zeros(0),
-            dcoef=Q.coef.T if Q.coef.size else np.zeros(0), ref_p=rp, ref_t=rt,
+            ref_p=rp, ref_t=rt,
             ref_v=rv, dist_p=dp, dist_t=dt, dist_v=dv,
             valid=np.array([math.inf, MASS_MARGIN, nz.dt if nz is not None else 0.0]))
         if nz is not None:
             blocks["noise"] = nz.samples
+        ints = {"parent": P.parent, "var": P.var}
+        if dyn is not None:
+            blocks.update(dcoef=dyn["dcoef"], dsc=dyn["dsc"])
+            ints.update({k: dyn[k] for k in ("dparent", "dvar", "dcols", "dsk", "dsj")})
         header = P_.Header(
             plant_kind=kind, n_plant=n, meas_kind=P_.MEAS_CODES[meas.kind],
             n_coords=meas.n_coords, n_meas=meas.n_meas, n_eta=f.n_states,
             m_design=meas.design_modes,
             torque_mode=P_.TORQUE_SATURATE if self.torque_mode == "saturate" else P_.TORQUE_STOP,
-            perturbation_on=pert_on, n_poly=P.parent.size, n_dpoly=Q.parent.size,
+            perturbation_on=pert_on, n_poly=P.parent.size,
+            n_dpoly=0 if dyn is None else dyn["dparent"].size,
             noise_kind=P_.NOISE_NONE if nz is None else P_.NOISE_LINEAR,
-            noise_samples=0 if nz is None else nz.samples.shape[0])
-        fl, il = P_.pack(header, blocks, {"parent": P.parent, "var": P.var,
-                                          "dparent": Q.parent, "dvar": Q.var})
+            noise_samples=0 if nz is None else nz.samples.shape[0],
+            n_ddense=0 if dyn is None else dyn["dcols"].size,
+            n_dsparse=0 if dyn is None else dyn["dsk"].size)
+        fl, il = P_.pack(header, blocks, ints)
         return fl, il, consts
 
     def packed(self, *, divergence_bound: float = 1e6, state_bound: float = math.inf,
@@ -500,6 +510,42 @@ def _initial(loop: ClosedLoop, x0: object, eta0: object) -> np.ndarray:
         raise SimulationSetupError(f"x0/eta0: initial state must be finite, entry {bad} is "
                                    f"{z[bad]!r}")
     return z
+
+
+#: an output column of the dynamic map is evaluated densely (one fused axpy over all nodes)
+#: when more than this fraction of the nodes have a nonzero coefficient in it, otherwise
+#: from its (node, output, value) triples (a gathered multiply-add costs a few dense ones)
+DENSE_FRACTION = 0.125
+
+
+def _dynamic_map_blocks(P: PackedPolynomial, Q: PackedPolynomial | None,
+                        n_eta: int) -> dict[str, np.ndarray] | None:
+    """Protocol blocks of the dynamic map [q; p]([s, eta]) of a polynomial dynamic
+    controller (None without a state polynomial q).
+
+    q (n_eta outputs) and the torque polynomial p share one monomial tree (the union of
+    their monomials, so each monomial of [s, eta] is evaluated once per right-hand side);
+    the outputs with more than :data:`DENSE_FRACTION` nonzero coefficients go to the dense
+    block ``dcoef`` (nodes x dense outputs, row-major), the others to (node, output, value)
+    triples.  The values are those of q and p (only regrouped): see ``_loop._dyn_eval``.
+    """
+    if Q is None or Q.parent.size == 0:
+        return None
+    nq = Q.coefficients.shape[1]
+    E = np.vstack([Q.exponents, P.exponents]) if P.exponents.size else Q.exponents
+    Cm = np.zeros((E.shape[0], nq + 1))
+    Cm[:Q.exponents.shape[0], :nq] = Q.coefficients
+    Cm[Q.exponents.shape[0]:, nq] = P.coefficients[:, 0] if P.coefficients.size else 0.0
+    T = pack_polynomial(E, Cm, name="dynamic map")
+    C = T.coef
+    nnz = np.count_nonzero(C, axis=0)
+    dense = np.nonzero(nnz > DENSE_FRACTION * C.shape[0])[0].astype(np.int64)
+    sparse = np.setdiff1d(np.arange(C.shape[1]), dense)
+    kk, jj = np.nonzero(C[:, sparse].T)  # (output, node) pairs, each output in node order
+    return {"dparent": T.parent, "dvar": T.var, "dcols": dense,
+            "dcoef": np.ascontiguousarray(C[:, dense]),
+            "dsk": jj.astype(np.int64), "dsj": sparse[kk].astype(np.int64),
+            "dsc": C[:, sparse].T[kk, jj].copy()}
 
 
 _REASONS = {
