@@ -10,7 +10,11 @@ Default 6-mode nonlinear arm (friction on), step of 1 rad, 10 s, DP5(4) rtol 1e-
   694 monomials) vs the observer-based controller with the same cubic law on the estimate,
   xi' = (A - L C) xi + L y + B H(xi), u = H(xi), as a PolynomialDynamicController (state
   map and output map dense polynomials in [y, xi]) -- the form of the nonlinear
-  observer-based controller of flexhinf.hji.output_feedback (sim.regulator.observer_controller).
+  observer-based controller of flexhinf.hji.output_feedback (sim.regulator.observer_controller);
+* quintic: the same with u = -K s - 0.01 (K s)^3 - 1e-4 (K s)^5 (9262 monomials).
+
+The compiled loop evaluates the state and output maps as one map on one monomial tree and
+splits off the B H(xi) term (sim.closed_loop._dynamic_map_blocks): see docs/sim.md.
 
 With noise (``--noise``, also in the default run): the linear output-feedback loop with the
 sensors' noise (1e-3 rad, 1e-2 rad/s, 1e-3 rad; samples every 5 ms (sim.noise default), seed 0).
@@ -22,6 +26,7 @@ Writes bench/results/sim_output_feedback.json / .md.
 from __future__ import annotations
 
 import argparse
+import math
 import statistics
 import sys
 from pathlib import Path
@@ -36,13 +41,37 @@ from flexhinf.sim import signals as S
 from flexhinf.sim import standins as SI
 from flexhinf.sim.closed_loop import ClosedLoop, simulate
 from flexhinf.sim.noise import sensor_noise
+from flexhinf.sim.polynomial import monomials
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _common import environment, write_results  # noqa: E402
 
-RTOL, ATOL, TF, BETA = 1e-8, 1e-10, 10.0, 0.01
+RTOL, ATOL, TF, BETA, BETA5 = 1e-8, 1e-10, 10.0, 0.01, 1e-4
 SENSORS = [{"name": "hub_angle", "noise": 1e-3}, {"name": "hub_velocity", "noise": 1e-2},
            {"name": "tip_position", "noise": 1e-3}]
+
+
+def power_of_linear(k: np.ndarray, d: int) -> tuple[np.ndarray, np.ndarray]:
+    """(exponents, coefficients) of (k . s)^d = sum_{|a|=d} d!/a! k^a s^a (multinomial)."""
+    E = monomials(k.size, d, min_degree=d)
+    fd = math.factorial(d)
+    coef = np.array([fd / math.prod(math.factorial(int(e)) for e in row) * np.prod(k ** row)
+                     for row in E])
+    return E, coef
+
+
+def observer_form(A, B, Cm, L, Hx, Hc, meas):
+    """xi' = (A - L C) xi + L y + B H(xi), u = H(xi) as one PolynomialDynamicController
+    (state map and output map dense polynomials in [y, xi])."""
+    n, ny = A.shape[0], Cm.shape[0]
+    Ey = np.c_[np.eye(ny, dtype=np.int64), np.zeros((ny, n), dtype=np.int64)]
+    Ex = np.c_[np.zeros((Hx.shape[0], ny), dtype=np.int64), Hx]
+    Fc_y = L.T                                    # (ny, n): xi' += L y
+    Fc_x = Hc @ B.T                               # (K, n): xi' += B H(xi)
+    Fc_x[:n] += (A - L @ Cm).T                    # linear monomials: + (A - L C) xi
+    return C.PolynomialDynamicController(np.concatenate([Ey, Ex]),
+                                         np.concatenate([Fc_y, Fc_x]), Ex, Hc, n,
+                                         measurement=meas)
 
 
 def loops() -> dict[str, ClosedLoop]:
@@ -60,25 +89,24 @@ def loops() -> dict[str, ClosedLoop]:
     lin_sf = C.LinearController.state_feedback(K, measurement=C.physical(arm.n))
     lin_of = C.LinearController(A - B @ K - L @ Cm, L, -K, np.zeros((1, ny)), measurement=meas)
     cub_sf = SI.cubic_feedback(arm, beta=BETA)
-    # observer with the cubic law: variables [y (3), xi (n)]
+    # observer with the cubic / quintic law: variables [y (3), xi (n)]
     E3, c3 = SI.cube_of_linear(K[0])
-    Hx = np.concatenate([np.eye(n, dtype=np.int64), E3])           # monomials in xi
-    Hc = np.concatenate([-K[0], -BETA * c3])[:, None]
-    Ey = np.c_[np.eye(ny, dtype=np.int64), np.zeros((ny, n), dtype=np.int64)]
-    Ex = np.c_[np.zeros((Hx.shape[0], ny), dtype=np.int64), Hx]
-    Ao = A - L @ Cm
-    Fc_y = L.T                                    # (ny, n): xi' += L y
-    Fc_x = Hc @ B.T                               # (K, n): xi' += B H(xi)
-    Fc_x[:n] += Ao.T                              # linear monomials: + (A - L C) xi
-    cub_of = C.PolynomialDynamicController(np.concatenate([Ey, Ex]),
-                                           np.concatenate([Fc_y, Fc_x]), Ex, Hc, n,
-                                           measurement=meas)
+    E5, c5 = power_of_linear(K[0], 5)
+    H3x = np.concatenate([np.eye(n, dtype=np.int64), E3])           # monomials in xi
+    H3c = np.concatenate([-K[0], -BETA * c3])[:, None]
+    H5x = np.concatenate([H3x, E5])
+    H5c = np.concatenate([H3c[:, 0], -BETA5 * c5])[:, None]
+    cub_of = observer_form(A, B, Cm, L, H3x, H3c, meas)
+    qui_sf = C.PolynomialFeedback(H5x, H5c, C.physical(arm.n))
+    qui_of = observer_form(A, B, Cm, L, H5x, H5c, meas)
     noise = sensor_noise(SENSORS, t_final=TF, seed=0)
     return {"linear_state": ClosedLoop.build(arm, lin_sf, reference=ref),
             "linear_output": ClosedLoop.build(arm, lin_of, reference=ref),
             "linear_output_noise": ClosedLoop.build(arm, lin_of, reference=ref, noise=noise),
             "cubic_state": ClosedLoop.build(arm, cub_sf, reference=ref),
-            "cubic_output": ClosedLoop.build(arm, cub_of, reference=ref)}
+            "cubic_output": ClosedLoop.build(arm, cub_of, reference=ref),
+            "quintic_state": ClosedLoop.build(arm, qui_sf, reference=ref),
+            "quintic_output": ClosedLoop.build(arm, qui_of, reference=ref)}
 
 
 def main() -> int:
@@ -98,17 +126,33 @@ def main() -> int:
             times[k].append(r.wall_time)
             last[k] = r
     med = {k: statistics.median(v) for k, v in times.items()}
+    longer = {}
+    for k in ("linear_state", "linear_output", "cubic_state", "cubic_output"):
+        r2 = simulate(L[k], t_final=2 * TF, rtol=RTOL, atol=ATOL, dt_out=0.01,
+                      deflection_bound=None)
+        longer[k] = {"status": r2.status, "final_tip_error": float(abs(r2.tip_rad[-1] - 1.0)),
+                     "steps_second_half": r2.n_steps - last[k].n_steps}
     ratios = {"linear_output / linear_state": med["linear_output"] / med["linear_state"],
               "linear_output_noise / linear_state":
                   med["linear_output_noise"] / med["linear_state"],
-              "cubic_output / cubic_state": med["cubic_output"] / med["cubic_state"]}
+              "cubic_output / cubic_state": med["cubic_output"] / med["cubic_state"],
+              "quintic_output / quintic_state":
+                  med["quintic_output"] / med["quintic_state"]}
+    per_rhs = {k.replace("output", "output per RHS").replace("state", "state per RHS"):
+               (med[a] / last[a].n_rhs) / (med[b] / last[b].n_rhs)
+               for k, (a, b) in {"cubic_output / cubic_state": ("cubic_output", "cubic_state"),
+                                 "quintic_output / quintic_state": ("quintic_output",
+                                                                    "quintic_state"),
+                                 "linear_output / linear_state": ("linear_output",
+                                                                  "linear_state")}.items()}
+    ratios.update(per_rhs)
     rows = {k: {"seconds": times[k], "median": med[k], "steps": last[k].n_steps,
                 "rhs": last[k].n_rhs, "us_per_rhs": 1e6 * med[k] / last[k].n_rhs,
                 "status": last[k].status, "n_states": int(last[k].z_end.size),
                 "final_tip_error": float(abs(last[k].tip_rad[-1] - 1.0))} for k in L}
     out = {"benchmark": "output- vs state-feedback closed loops, 6-mode arm, 1 rad step, 10 s",
            "machine": environment(), "tolerances": {"rtol": RTOL, "atol": ATOL},
-           "repeats": reps, "rows": rows, "ratios_of_medians": ratios}
+           "repeats": reps, "rows": rows, "ratios_of_medians": ratios, "longer_runs": longer}
     md = ["# bench/sim_output_feedback.py: output feedback vs state feedback in the compiled "
           "loop", "",
           f"Command: `{out['machine']['command']}`  ",
@@ -125,12 +169,24 @@ def main() -> int:
                   f"{r['us_per_rhs']:.2f} | {r['status']} |")
     md += ["", "| ratio of medians | value |", "|---|---|"]
     md += [f"| {k} | {v:.2f} |" for k, v in ratios.items()]
-    md += ["", "Reading: the linear output-feedback loop doubles the state (28) and costs "
-           "more steps (the observer poles are faster); the cubic observer's state map is a "
-           "dense polynomial with 14 outputs (about 14 x 694 multiply-adds per evaluation "
-           "against 694 for the scalar cubic state feedback), which sets its per-RHS cost; "
-           "the noisy loop's cost comes from resolving the noise at rtol 1e-8 (steps do not "
-           "cross its 5 ms sample times)."]
+    md += ["", f"Longer runs ({2 * TF:g} s, once): status and accepted steps after t = {TF:g} s "
+           "(steps of the 2 TF run minus those of the TF run):", "",
+           "| loop | status at 2 TF | tip error at 2 TF [rad] | steps in (TF, 2 TF] |",
+           "|---|---|---|---|"]
+    for k, r in longer.items():
+        md.append(f"| {k} | {r['status']} | {r['final_tip_error']:.2e} | "
+                  f"{r['steps_second_half']} |")
+    md += ["", "Reading: the compiled loop evaluates an observer-based controller's state map "
+           "and torque law as one map on one monomial tree and splits off the B H(xi) term "
+           "(H evaluated once), so the cost per RHS of the polynomial output-feedback loop is "
+           "that of the state-feedback loop plus the linear observer and the doubled state "
+           "(the 'per RHS' ratios); the rest of the total ratio is the step count, and the "
+           "longer runs show where it comes from: in the second half the output loops take "
+           "about as many steps as the state loops, so the extra steps are spent in the "
+           "transient (the observer error excited by the step, through the fast observer "
+           "poles, resolved at rtol 1e-8), a property of this closed loop, not of the "
+           "kernel. The noisy loop's cost comes from resolving the noise at rtol 1e-8 (steps "
+           "do not cross its 5 ms sample times)."]
     write_results("sim_output_feedback", out, "\n".join(md) + "\n")
     print("\n".join(md))
     return 0

@@ -30,7 +30,8 @@ The loop evaluated is::
 
 For a polynomial dynamic controller, q and p are one map [q; p] on one monomial tree
 (:func:`_dyn_eval`: the monomials of [s, eta] evaluated once per right-hand side, dense
-output columns as one fused axpy, sparse ones as (node, output, value) triples).
+output columns as one fused axpy, sparse ones as (node, output, value) triples), and the part
+of q that is a constant vector times p (an observer's input term g2 u) as ``dbu`` p.
 
 The integrator is the Dormand-Prince 5(4) pair with the error norm and step-size control
 of Hairer, Norsett & Wanner (II.4), the same as ``scipy.integrate.solve_ivp(method="RK45")``:
@@ -79,6 +80,7 @@ from ._protocol import (
     O_BP,
     O_CC,
     O_COEF,
+    O_DBU,
     O_DC,
     O_DCOEF,
     O_DCOLS,
@@ -338,13 +340,22 @@ def _dyn_eval(par, var, s, val, dcoef, cols, sk, sj, sc, acc, out):
         acc[j] = 0.0
     for j in range(out.shape[0]):
         out[j] = 0.0
-    for k in range(K):
-        p = par[k]
-        v = 1.0 if p < 0 else val[p] * s[var[k]]
-        val[k] = v
-        o = k * nd
-        for j in range(nd):
-            acc[j] += dcoef[o + j] * v
+    if nd == 1:  # one dense output (the torque): the sum stays in a register
+        a = 0.0
+        for k in range(K):
+            p = par[k]
+            v = 1.0 if p < 0 else val[p] * s[var[k]]
+            val[k] = v
+            a += dcoef[k] * v
+        acc[0] = a
+    else:
+        for k in range(K):
+            p = par[k]
+            v = 1.0 if p < 0 else val[p] * s[var[k]]
+            val[k] = v
+            o = k * nd
+            for j in range(nd):
+                acc[j] += dcoef[o + j] * v
     for j in range(nd):
         out[cols[j]] += acc[j]
     for e in range(sk.shape[0]):
@@ -455,9 +466,11 @@ def loop_eval(t, z, fl, il, cw, scale, dz, wk):
         for j in range(n_meas):
             acc += fl[oG + i * n_meas + j] * wk[os_ + j]
         dz[n + i] = acc
-    if nd > 0:
+    if nd > 0:  # eta' terms of the dynamic map plus its torque factor times p
+        obu = il[O_DBU]
+        pu = wk[odo + n_eta]
         for i in range(n_eta):
-            dz[n + i] += wk[odo + i]
+            dz[n + i] += wk[odo + i] + fl[obu + i] * pu
     return u, u_raw, r
 
 

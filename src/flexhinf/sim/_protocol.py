@@ -78,7 +78,8 @@ MEAS_CODES = {"physical": MEAS_PHYSICAL, "design": MEAS_DESIGN, "modal": MEAS_MO
 #: controller (n_eta + 1 outputs: eta' terms, then the torque; then ``coef`` is empty) on
 #: the tree dparent/dvar (K2 nodes): dcoef (K2, n_ddense) row-major the dense output columns,
 #: dcols (n_ddense,) their output indices, dsk/dsj/dsc (n_dsparse,) the other outputs'
-#: nonzero coefficients as (node, output, value) triples;
+#: nonzero coefficients as (node, output, value) triples, dbu (n_eta,) the torque factor
+#: (eta'_i += dbu[i] p, for a state map that holds g2 p: an observer's input term);
 #: ref_*/dist_* signals (ref_n/dist_n: table lengths, not blocks), M0_*/N_* payload split
 #: of the mass matrix, tipp tip row Phi_e / L0, valid (VALID_*), pw/M0fi Sherman-Morrison
 #: payload update, noise (noise_samples, n_meas) held noise, parent/var and dparent/dvar
@@ -86,14 +87,14 @@ MEAS_CODES = {"physical": MEAS_PHYSICAL, "design": MEAS_DESIGN, "modal": MEAS_MO
 BLOCKS = ("fp", "pert", "Ap", "Bp", "Md0", "Nd", "tipd", "Td", "Sel", "er", "erd", "F", "G",
           "Cc", "Dc", "coef", "ref_p", "ref_t", "ref_n", "ref_v", "dist_p", "dist_t", "dist_n",
           "dist_v", "M0_fixed", "M0_per", "N_fixed", "N_per", "tipp", "valid", "pw", "M0fi",
-          "dcoef", "noise", "dsc", "parent", "var", "dparent", "dvar", "dcols", "dsk", "dsj")
+          "dcoef", "noise", "dsc", "dbu", "parent", "var", "dparent", "dvar", "dcols", "dsk", "dsj")
 COUNT_SLOTS = ("ref_n", "dist_n")
 INT_BLOCKS = ("parent", "var", "dparent", "dvar", "dcols", "dsk", "dsj")
 FLOAT_BLOCKS = tuple(b for b in BLOCKS if b not in COUNT_SLOTS and b not in INT_BLOCKS)
 
 (O_FP, O_PERT, O_AP, O_BP, O_MD0, O_ND, O_TIPD, O_TD, O_SEL, O_ER, O_ERD, O_F, O_G, O_CC,
  O_DC, O_COEF, O_RP, O_RT, O_RN, O_RV, O_DP, O_DT, O_DN, O_DV, O_M0F, O_M0P, O_NF, O_NP,
- O_TIPP, O_VALID, O_PW, O_M0FI, O_DCOEF, O_NOISE, O_DSC, O_PAR, O_VAR, O_DPAR, O_DVAR,
+ O_TIPP, O_VALID, O_PW, O_M0FI, O_DCOEF, O_NOISE, O_DSC, O_DBU, O_PAR, O_VAR, O_DPAR, O_DVAR,
  O_DCOLS, O_DSK, O_DSJ) = range(N_HEADER, N_HEADER + len(BLOCKS))
 N_IL_HEAD = N_HEADER + len(BLOCKS)
 

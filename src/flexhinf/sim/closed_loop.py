@@ -269,7 +269,7 @@ class ClosedLoop:
             blocks["noise"] = nz.samples
         ints = {"parent": P.parent, "var": P.var}
         if dyn is not None:
-            blocks.update(dcoef=dyn["dcoef"], dsc=dyn["dsc"])
+            blocks.update(dcoef=dyn["dcoef"], dsc=dyn["dsc"], dbu=dyn["dbu"])
             ints.update({k: dyn[k] for k in ("dparent", "dvar", "dcols", "dsk", "dsj")})
         header = P_.Header(
             plant_kind=kind, n_plant=n, meas_kind=P_.MEAS_CODES[meas.kind],
@@ -525,6 +525,7 @@ def _dynamic_map_blocks(P: PackedPolynomial, Q: PackedPolynomial | None,
 
     q (n_eta outputs) and the torque polynomial p share one monomial tree (the union of
     their monomials, so each monomial of [s, eta] is evaluated once per right-hand side);
+    the part of q that is a constant vector times p is split off (:func:`_torque_factor`);
     the outputs with more than :data:`DENSE_FRACTION` nonzero coefficients go to the dense
     block ``dcoef`` (nodes x dense outputs, row-major), the others to (node, output, value)
     triples.  The values are those of q and p (only regrouped): see ``_loop._dyn_eval``.
@@ -537,7 +538,8 @@ def _dynamic_map_blocks(P: PackedPolynomial, Q: PackedPolynomial | None,
     Cm[:Q.exponents.shape[0], :nq] = Q.coefficients
     Cm[Q.exponents.shape[0]:, nq] = P.coefficients[:, 0] if P.coefficients.size else 0.0
     T = pack_polynomial(E, Cm, name="dynamic map")
-    C = T.coef
+    C = T.coef.copy()
+    bu = _torque_factor(C, nq)
     nnz = np.count_nonzero(C, axis=0)
     dense = np.nonzero(nnz > DENSE_FRACTION * C.shape[0])[0].astype(np.int64)
     sparse = np.setdiff1d(np.arange(C.shape[1]), dense)
@@ -545,7 +547,38 @@ def _dynamic_map_blocks(P: PackedPolynomial, Q: PackedPolynomial | None,
     return {"dparent": T.parent, "dvar": T.var, "dcols": dense,
             "dcoef": np.ascontiguousarray(C[:, dense]),
             "dsk": jj.astype(np.int64), "dsj": sparse[kk].astype(np.int64),
-            "dsc": C[:, sparse].T[kk, jj].copy()}
+            "dsc": C[:, sparse].T[kk, jj].copy(), "dbu": bu}
+
+
+def _torque_factor(C: np.ndarray, nq: int) -> np.ndarray:
+    """Split ``C[:, j] = r_j + b_j C[:, nq]`` (the state-map columns j < nq against the torque
+    column nq; b_j the median ratio on the support of column nq) where that makes column j at
+    least twice as sparse; ``C`` is overwritten
+    with the r_j, the b_j (zero elsewhere) are returned.
+
+    An observer-based controller's state map holds ``g2 u`` with u = p the torque law; with
+    g2 constant, b = g2 and r is the rest (``eta'_j = r_j + b_j p``, p evaluated once).
+    Entries of r_j with ``|r| <= 8 eps (|C_kj| + |b_j C_k,nq|)`` are the rounding of the
+    split and are set to zero: each output changes by at most ~16 eps times the sum of the
+    absolute values of its terms.
+    """
+    bu = np.zeros(nq)
+    p = C[:, nq]
+    sup = p != 0
+    if not np.any(sup):
+        return bu
+    eps = np.finfo(float).eps
+    for j in range(nq):
+        c = C[:, j]
+        b = float(np.median(c[sup] / p[sup]))  # the ratio on most of p's support
+        if b == 0.0:
+            continue
+        r = c - b * p
+        r[np.abs(r) <= 8 * eps * (np.abs(c) + np.abs(b * p))] = 0.0
+        if 2 * np.count_nonzero(r) <= np.count_nonzero(c):
+            C[:, j] = r
+            bu[j] = b
+    return bu
 
 
 _REASONS = {
