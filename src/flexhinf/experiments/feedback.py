@@ -21,9 +21,10 @@ by :func:`_nl_design` and run through :func:`nonlinear_output_loop`
 (:func:`flexhinf.sim.regulator.observer_controller`): claims
 ``fb.<ch>.output_nl<k>.step_2pi`` and ``fb.<ch>.output_nl<k>_noise.step_2pi`` (the 2 pi
 step, its verdict and rms tip error, without / with noise); the largest stable step is
-searched only for the (chapter, order) pairs in :data:`NL_SCAN` (Ch. 5, order 3: a Ch. 7
-order-5 run of 20 s costs ~11 s CPU and the Ch. 5 order-5 search ~10 s, beyond the fb
-budget).
+searched only for the (chapter, order) pairs of :func:`nl_scan`: in --fast :data:`NL_SCAN`
+(Ch. 5, order 3: a Ch. 7 order-5 run of 20 s costs ~11 s CPU and the Ch. 5 order-5 search
+~10 s, beyond the fb budget), in the default and full runs :data:`NL_SCAN_DEFAULT` (Ch. 5,
+orders 3 and 5; the Ch. 7 searches stay beyond the default budget).
 
 Claims ``fb.*`` are labelled as an extension of the thesis.
 """
@@ -59,10 +60,14 @@ NOISE_SEED = 0
 ERROR_STEP = 1.0
 #: orders of the nonlinear observer-based controller to add (hook, see the module docstring)
 NONLINEAR_ORDERS = (3, 5)
-#: (chapter, order) pairs whose (c) claims include the largest-stable-step search (budget:
-#: a Ch. 7 order-5 run of 20 s costs ~11 s CPU and the Ch. 5 order-5 search ~10 s in
-#: --fast, so the others get the 2 pi step only)
+#: (chapter, order) pairs whose (c) claims include the largest-stable-step search in every
+#: run mode (--fast budget: a Ch. 7 order-5 run of 20 s costs ~11 s CPU and the Ch. 5 order-5
+#: search ~10 s in --fast, so the others get the 2 pi step only there)
 NL_SCAN = (("ch5", 3),)
+#: the pairs searched in the default and full runs (the default run's budget allows the
+#: Ch. 5 order-5 search, not the Ch. 7 ones: a 30 s Ch. 7 run costs seconds and the scan
+#: of the default resolution needs tens of them)
+NL_SCAN_DEFAULT = (("ch5", 3), ("ch5", 5))
 SETTINGS = {"ch5": dict(chapter="ch5", gamma=10.0, weight=5.0, sim_modes=1,
                         disturbance="additive", design_modes=1),
             "ch7": dict(chapter="ch7", gamma=0.0, weight=5.0, i=4, sim_modes=6,
@@ -163,11 +168,22 @@ def _nl_design(chapter: str, order: int, weight: float) -> Any:
                                    modes=int(SETTINGS[chapter]["design_modes"]))
 
 
+def nl_scan(ctx: RunContext) -> tuple[tuple[str, int], ...]:
+    """(chapter, order) pairs of (c) whose largest stable step is searched in this run mode:
+    :data:`NL_SCAN` in --fast, :data:`NL_SCAN_DEFAULT` otherwise."""
+    return NL_SCAN if ctx.mode == "fast" else NL_SCAN_DEFAULT
+
+
+def _scanned_txt(scan: tuple[tuple[str, int], ...]) -> str:
+    return ", ".join(f"{c.upper()} order {k}" for c, k in scan)
+
+
 def _nl_measure(ctx: RunContext, chapter: str) -> dict[str, Any]:
     """(c): per order of :data:`NONLINEAR_ORDERS`, the 2 pi step without and with noise
     (verdict of the chapter's criterion, rms tip error over the last window) and, where
-    :data:`NL_SCAN` allows it, the largest stable step."""
+    :func:`nl_scan` allows it, the largest stable step."""
     cfg = _cfg(ctx, chapter)
+    scan = nl_scan(ctx)
 
     def compute() -> dict[str, Any]:
         crit = steps.criterion(cfg)
@@ -191,13 +207,13 @@ def _nl_measure(ctx: RunContext, chapter: str) -> dict[str, Any]:
                     (r.tip_rad[sel] - r.reference[sel]) ** 2))) if r.reached_end
                     else float("nan"))
             row["max_step"] = (_search(nonlinear_output_loop(cfg, d, 1.0), cfg)
-                               if (chapter, k) in NL_SCAN else None)
+                               if (chapter, k) in scan else None)
             out[str(k)] = row
         return out
 
     key = {"experiment": "fb-nl", "chapter": chapter, "cfg": cfg, "sensors": SENSORS,
            "gamma_factor": GAMMA_FACTOR, "noise": [NOISE_DT, NOISE_SEED],
-           "orders": NONLINEAR_ORDERS, "scan": [k for c, k in NL_SCAN if c == chapter],
+           "orders": NONLINEAR_ORDERS, "scan": [k for c, k in scan if c == chapter],
            "version": 1}
     return ctx.cached(key, compute)
 
@@ -327,7 +343,7 @@ def run(ctx: RunContext) -> ChapterResult:
                  f"seeded sensor noise ({noise_txt}); the nonlinear observer-based controller "
                  "(Isidori-Astolfi, orders 3 and 5, with integral action on the tip error) "
                  "gets the 2 pi step with and without noise in both settings and the largest "
-                 "stable step in the Ch. 5 setting at order 3 only (budget).")
+                 f"stable step for {_scanned_txt(nl_scan(ctx))} only (budget).")
     return out
 
 
@@ -417,7 +433,8 @@ def _bar_figure(ctx: RunContext, results: dict[str, dict[str, Any]]) -> FigureOu
         rows = [results[ch].get("nl", {}).get(str(o), {}) for ch in results]
         a1.bar(x + (k - (nb - 1) / 2) * w,
                [np.nan if r.get("max_step") is None else r["max_step"] for r in rows], w,
-               label=f"sensors, nonlinear order {o} + integral (searched: Ch. 5, order 3)",
+               label=f"sensors, nonlinear order {o} + integral (searched: "
+                     f"{_scanned_txt(nl_scan(ctx))})",
                hatch="//")
         a2.bar(x + (k - (nb - 1) / 2) * w, [r.get("tip_rms", np.nan) for r in rows], w,
                label=f"sensors, nonlinear order {o}: 2 pi step", hatch="//")
@@ -436,5 +453,6 @@ def _bar_figure(ctx: RunContext, results: dict[str, dict[str, Any]]) -> FigureOu
                      f"position, without and with seeded sensor noise (bars at {cap:g} rad "
                      "are the scan limit, lower bounds); hatched: the nonlinear observer-"
                      "based controllers of orders 3 and 5 with integral action (largest step "
-                     "searched for Ch. 5, order 3 only; tip error of their 2 pi step, "
+                     f"searched for {_scanned_txt(nl_scan(ctx))} only; tip error of their 2 pi "
+                     "step, "
                      "missing where it did not settle).")
