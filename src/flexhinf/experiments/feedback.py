@@ -50,8 +50,9 @@ from . import steps
 from .base import ChapterResult, Claim, FigureOut, RunContext
 
 TWO_PI = 2 * math.pi
-SENSORS = ({"name": "hub_angle", "noise": 1e-3}, {"name": "hub_velocity", "noise": 1e-2},
-           {"name": "tip_position", "noise": 1e-3})
+SENSORS: tuple[dict[str, Any], ...] = (
+    {"name": "hub_angle", "noise": 1e-3}, {"name": "hub_velocity", "noise": 1e-2},
+    {"name": "tip_position", "noise": 1e-3})
 GAMMA_FACTOR = 2.0
 #: noise: sample period [s] and seed (fixed, so the claims are reproducible bit for bit)
 NOISE_DT = 1e-2
@@ -68,10 +69,11 @@ NL_SCAN = (("ch5", 3),)
 #: Ch. 5 order-5 search, not the Ch. 7 ones: a 30 s Ch. 7 run costs seconds and the scan
 #: of the default resolution needs tens of them)
 NL_SCAN_DEFAULT = (("ch5", 3), ("ch5", 5))
-SETTINGS = {"ch5": dict(chapter="ch5", gamma=10.0, weight=5.0, sim_modes=1,
-                        disturbance="additive", design_modes=1),
-            "ch7": dict(chapter="ch7", gamma=0.0, weight=5.0, i=4, sim_modes=6,
-                        perturbation=0.0, design_modes=3)}
+SETTINGS: dict[str, dict[str, Any]] = {
+    "ch5": dict(chapter="ch5", gamma=10.0, weight=5.0, sim_modes=1, disturbance="additive",
+                design_modes=1),
+    "ch7": dict(chapter="ch7", gamma=0.0, weight=5.0, i=4, sim_modes=6, perturbation=0.0,
+                design_modes=3)}
 VARIANTS = ("state", "state_noise", "output", "output_noise")
 LABELS = {"state": "full state", "state_noise": "full state, noisy y",
           "output": "sensors (linear)", "output_noise": "sensors (linear), noisy"}
@@ -227,7 +229,7 @@ def _loop(cfg: dict[str, Any], chapter: str, variant: str, amplitude: float) -> 
 
 
 def _search(loop: ClosedLoop, cfg: dict[str, Any]) -> float:
-    res = max_stable_step(loop, amplitudes=steps.scan_amplitudes(cfg),
+    res = max_stable_step(loop, amplitudes=[float(a) for a in steps.scan_amplitudes(cfg)],
                           resolution=float(cfg["resolution"]),
                           horizon=float(cfg["horizon"]), criterion=steps.criterion(cfg),
                           rtol=float(cfg["rtol"]), atol=float(cfg["atol"]), dt_out=0.02,

@@ -423,6 +423,7 @@ def design_observer_controller(problem: HJIProblem | str | Mapping, measurement:
         holds=holds)
 
     # ---------------------------------------------------------- series data
+    assert problem.control_map is not None and problem.disturbance_map is not None
     Tu_inv = np.linalg.inv(problem.control_map)
     Tw_inv = np.linalg.inv(problem.disturbance_map)
     ut = sf.control.map_components(Tu_inv)  # u~*(x), degree <= k

@@ -57,11 +57,12 @@ class LinearPlant:
     @classmethod
     def from_modal(cls, mm: object, *, delta_A: object = None, k: float = 0.0) -> LinearPlant:
         """Modal model (6.7) ``mm`` with the constant perturbation A + k Delta_A (Ch. 6)."""
-        A = np.array(mm.A, dtype=float)  # type: ignore[attr-defined]
+        A = np.array(mm.A, dtype=np.float64)  # type: ignore[attr-defined]
         if delta_A is not None:
             dA = check_matrix("delta_A", delta_A, shape=A.shape)
             A = A + check_scalar("k", k) * dA
-        return cls(A, np.asarray(mm.B, float).reshape(-1), np.asarray(mm.C, float))  # type: ignore[attr-defined]
+        return cls(A, np.asarray(mm.B, np.float64).reshape(-1),  # type: ignore[attr-defined]
+                   np.asarray(mm.C, np.float64))  # type: ignore[attr-defined]
 
     @property
     def n(self) -> int:
@@ -684,14 +685,17 @@ def _make_result(loop: ClosedLoop, L: tuple, t: np.ndarray, Z: np.ndarray, U: np
     C = np.zeros((t.size, meas.n_coords))
     S = np.zeros((t.size, meas.n_meas))
     if t.size:
-        _loop.loop_outputs(*L, np.ascontiguousarray(t), np.ascontiguousarray(Z), scale, C, S)
+        fl_, il_, consts_ = L
+        _loop.loop_outputs(fl_, il_, consts_, np.ascontiguousarray(t), np.ascontiguousarray(Z),
+                           scale, C, S)
     x = Z[:, :n]
-    arm = isinstance(loop.plant, ArmModel)
-    if arm:
-        tip = loop.plant.tip(x, "rad") if t.size else np.zeros(0)
-        tip_m = loop.plant.structure.length * tip
+    plant = loop.plant
+    arm = isinstance(plant, ArmModel)
+    if isinstance(plant, ArmModel):
+        tip = plant.tip(x, "rad") if t.size else np.zeros(0)
+        tip_m = plant.structure.length * tip
     else:
-        Cp = loop.plant.C
+        Cp = plant.C
         tip = (x @ np.asarray(Cp, float).reshape(-1, n)[0]) if Cp is not None else x[:, 0]
         tip_m = np.full(t.size, np.nan)
     d = loop.disturbance(t) if t.size else np.zeros(0)
@@ -804,11 +808,12 @@ def simulate_batch(loop: ClosedLoop, *, t_final: float, x0: object = None,
         numba.set_num_threads(old)
     wall = time.perf_counter() - t0
     x = ZO[:, :, :n]
-    arm = isinstance(loop.plant, ArmModel)
-    if arm:
-        tip = x[..., 0] + x[..., 1:loop.plant.m + 1] @ loop.plant.structure.tip_rad
+    plant = loop.plant
+    arm = isinstance(plant, ArmModel)
+    if isinstance(plant, ArmModel):
+        tip = x[..., 0] + x[..., 1:plant.m + 1] @ plant.structure.tip_rad
     else:
-        Cp = loop.plant.C
+        Cp = plant.C
         tip = x @ np.asarray(Cp, float).reshape(-1, n)[0] if Cp is not None else x[..., 0]
     status = np.array([_status(int(info[k, 0]), t_out[:int(info[k, 2])],
                                tip[k, :int(info[k, 2])], RO[k, :int(info[k, 2])], spec)

@@ -223,7 +223,8 @@ class LinearController:
 
     def form(self) -> ControllerForm:
         """Normal form."""
-        A = np.asarray(self.A, float).reshape(self.A.shape if np.ndim(self.A) == 2 else (0, 0))
+        A0 = np.asarray(self.A, np.float64)
+        A = A0 if A0.ndim == 2 else A0.reshape(0, 0)
         nc = A.shape[0]
         D = check_matrix("D", np.atleast_2d(self.D))
         if D.shape[0] != 1:
