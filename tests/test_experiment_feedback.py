@@ -67,3 +67,17 @@ def test_nonlinear_hook_runs_an_observer_controller_like_the_linear_one():
     assert a.status == b.status and a.reached_end
     assert np.max(np.abs(a.tip_rad - b.tip_rad)) < 1e-7
 
+
+
+def test_nl_scan_by_run_mode():
+    # the budget rule of experiments.feedback: --fast searches NL_SCAN only, the default and
+    # full runs NL_SCAN_DEFAULT, which contains every --fast pair (so no claim loses its scan)
+    from pathlib import Path
+
+    from flexhinf.experiments.base import RunContext
+
+    fast = FB.nl_scan(RunContext(mode="fast", out_dir=Path(".")))
+    default = FB.nl_scan(RunContext(mode="default", out_dir=Path(".")))
+    assert fast == FB.NL_SCAN == (("ch5", 3),)
+    assert default == FB.NL_SCAN_DEFAULT and set(fast) <= set(default)
+    assert ("ch5", 5) in default
