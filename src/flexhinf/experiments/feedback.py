@@ -24,7 +24,8 @@ step, its verdict and rms tip error, without / with noise); the largest stable s
 searched only for the (chapter, order) pairs of :func:`nl_scan`: in --fast :data:`NL_SCAN`
 (Ch. 5, order 3: a Ch. 7 order-5 run of 20 s costs ~11 s CPU and the Ch. 5 order-5 search
 ~10 s, beyond the fb budget), in the default and full runs :data:`NL_SCAN_DEFAULT` (Ch. 5,
-orders 3 and 5; the Ch. 7 searches stay beyond the default budget).
+orders 3 and 5; the Ch. 7 searches stay beyond the default budget), and with sensor noise
+for the pairs of :func:`nl_scan_noise` (default and full runs: Ch. 5, order 3).
 
 Claims ``fb.*`` are labelled as an extension of the thesis.
 """
@@ -69,6 +70,9 @@ NL_SCAN = (("ch5", 3),)
 #: Ch. 5 order-5 search, not the Ch. 7 ones: a 30 s Ch. 7 run costs seconds and the scan
 #: of the default resolution needs tens of them)
 NL_SCAN_DEFAULT = (("ch5", 3), ("ch5", 5))
+#: the pairs whose largest stable step is also searched with sensor noise (default and full
+#: runs only; the noisy Ch. 5 order-3 search costs ~13 s of CPU in the default run)
+NL_SCAN_NOISE_DEFAULT = (("ch5", 3),)
 SETTINGS: dict[str, dict[str, Any]] = {
     "ch5": dict(chapter="ch5", gamma=10.0, weight=5.0, sim_modes=1, disturbance="additive",
                 design_modes=1),
@@ -176,6 +180,12 @@ def nl_scan(ctx: RunContext) -> tuple[tuple[str, int], ...]:
     return NL_SCAN if ctx.mode == "fast" else NL_SCAN_DEFAULT
 
 
+def nl_scan_noise(ctx: RunContext) -> tuple[tuple[str, int], ...]:
+    """(chapter, order) pairs of (c) whose largest stable step is also searched with sensor
+    noise: none in --fast, :data:`NL_SCAN_NOISE_DEFAULT` otherwise."""
+    return () if ctx.mode == "fast" else NL_SCAN_NOISE_DEFAULT
+
+
 def _scanned_txt(scan: tuple[tuple[str, int], ...]) -> str:
     return ", ".join(f"{c.upper()} order {k}" for c, k in scan)
 
@@ -185,7 +195,7 @@ def _nl_measure(ctx: RunContext, chapter: str) -> dict[str, Any]:
     (verdict of the chapter's criterion, rms tip error over the last window) and, where
     :func:`nl_scan` allows it, the largest stable step."""
     cfg = _cfg(ctx, chapter)
-    scan = nl_scan(ctx)
+    scan, scan_noise = nl_scan(ctx), nl_scan_noise(ctx)
 
     def compute() -> dict[str, Any]:
         crit = steps.criterion(cfg)
@@ -210,12 +220,16 @@ def _nl_measure(ctx: RunContext, chapter: str) -> dict[str, Any]:
                     else float("nan"))
             row["max_step"] = (_search(nonlinear_output_loop(cfg, d, 1.0), cfg)
                                if (chapter, k) in scan else None)
+            row["max_step_noise"] = (_search(nonlinear_output_loop(cfg, d, 1.0, noise=sensor_noise(
+                list(SENSORS), t_final=_noise_horizon(cfg), seed=NOISE_SEED, dt=NOISE_DT)), cfg)
+                if (chapter, k) in scan_noise else None)
             out[str(k)] = row
         return out
 
     key = {"experiment": "fb-nl", "chapter": chapter, "cfg": cfg, "sensors": SENSORS,
            "gamma_factor": GAMMA_FACTOR, "noise": [NOISE_DT, NOISE_SEED],
            "orders": NONLINEAR_ORDERS, "scan": [k for c, k in scan if c == chapter],
+           "scan_noise": [k for c, k in scan_noise if c == chapter],
            "version": 1}
     return ctx.cached(key, compute)
 
@@ -345,7 +359,9 @@ def run(ctx: RunContext) -> ChapterResult:
                  f"seeded sensor noise ({noise_txt}); the nonlinear observer-based controller "
                  "(Isidori-Astolfi, orders 3 and 5, with integral action on the tip error) "
                  "gets the 2 pi step with and without noise in both settings and the largest "
-                 f"stable step for {_scanned_txt(nl_scan(ctx))} only (budget).")
+                 f"stable step for {_scanned_txt(nl_scan(ctx))} only"
+                 + (f" (with sensor noise also for {_scanned_txt(nl_scan_noise(ctx))})"
+                    if nl_scan_noise(ctx) else "") + " (budget).")
     return out
 
 
@@ -367,6 +383,12 @@ def _nl_claims(ch: str, cfg: dict[str, Any], nl: dict[str, Any], sens: str, nois
         else:
             scan = (f"largest stable step {_step_txt(float(r['max_step']), cap)} (order-1 "
                     f"full-state regulator: {_step_txt(state_step, cap)})")
+        scan_noise = ""
+        if r.get("max_step_noise") is not None:
+            scan_noise = (f"; largest stable step with sensor noise "
+                          f"{_step_txt(float(r['max_step_noise']), cap)}")
+            if r.get("max_step") is not None:
+                scan_noise += f" (without: {_step_txt(float(r['max_step']), cap)})"
         where = ("in the design coordinates (5.3), additive disturbance (5.9)" if ch == "ch5"
                  else f"on the {int(SETTINGS[ch]['design_modes'])}-mode modal arm")
         how = (f"extension beyond the thesis: observer-based controller of Isidori & Astolfi "
@@ -393,7 +415,7 @@ def _nl_claims(ch: str, cfg: dict[str, Any], nl: dict[str, Any], sens: str, nois
             thesis=(f"Extension (Ch. 8): with sensor noise, the order-{k} observer-based "
                     f"controller still stabilises the {ch.upper()} arm for a 2 pi step"),
             measured=f"2 pi step with sensor noise: {run_txt('_noise')}; without noise: "
-                     f"{run_txt('')}", unit="",
+                     f"{run_txt('')}{scan_noise}", unit="",
             holds=bool(r["step_2pi_noise"]), how=how + f"; sensor noise: {noise_txt}"))
     return claims
 
