@@ -81,3 +81,7 @@ def test_nl_scan_by_run_mode():
     assert fast == FB.NL_SCAN == (("ch5", 3),)
     assert default == FB.NL_SCAN_DEFAULT and set(fast) <= set(default)
     assert ("ch5", 5) in default
+    # the noisy searches: none in --fast (its budget), a subset of the searched pairs otherwise
+    assert FB.nl_scan_noise(RunContext(mode="fast", out_dir=Path("."))) == ()
+    noisy = FB.nl_scan_noise(RunContext(mode="default", out_dir=Path(".")))
+    assert noisy == FB.NL_SCAN_NOISE_DEFAULT and set(noisy) <= set(default)
