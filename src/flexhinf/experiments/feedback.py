@@ -21,9 +21,11 @@ by :func:`_nl_design` and run through :func:`nonlinear_output_loop`
 (:func:`flexhinf.sim.regulator.observer_controller`): claims
 ``fb.<ch>.output_nl<k>.step_2pi`` and ``fb.<ch>.output_nl<k>_noise.step_2pi`` (the 2 pi
 step, its verdict and rms tip error, without / with noise); the largest stable step is
-searched only for the (chapter, order) pairs in :data:`NL_SCAN` (Ch. 5, order 3: a Ch. 7
-order-5 run of 20 s costs ~11 s CPU and the Ch. 5 order-5 search ~10 s, beyond the fb
-budget).
+searched only for the (chapter, order) pairs of :func:`nl_scan`: in --fast :data:`NL_SCAN`
+(Ch. 5, order 3: a Ch. 7 order-5 run of 20 s costs ~11 s CPU and the Ch. 5 order-5 search
+~10 s, beyond the fb budget), in the default and full runs :data:`NL_SCAN_DEFAULT` (Ch. 5,
+orders 3 and 5; the Ch. 7 searches stay beyond the default budget), and with sensor noise
+for the pairs of :func:`nl_scan_noise` (default and full runs: Ch. 5, order 3).
 
 Claims ``fb.*`` are labelled as an extension of the thesis.
 """
@@ -49,8 +51,9 @@ from . import steps
 from .base import ChapterResult, Claim, FigureOut, RunContext
 
 TWO_PI = 2 * math.pi
-SENSORS = ({"name": "hub_angle", "noise": 1e-3}, {"name": "hub_velocity", "noise": 1e-2},
-           {"name": "tip_position", "noise": 1e-3})
+SENSORS: tuple[dict[str, Any], ...] = (
+    {"name": "hub_angle", "noise": 1e-3}, {"name": "hub_velocity", "noise": 1e-2},
+    {"name": "tip_position", "noise": 1e-3})
 GAMMA_FACTOR = 2.0
 #: noise: sample period [s] and seed (fixed, so the claims are reproducible bit for bit)
 NOISE_DT = 1e-2
@@ -59,14 +62,22 @@ NOISE_SEED = 0
 ERROR_STEP = 1.0
 #: orders of the nonlinear observer-based controller to add (hook, see the module docstring)
 NONLINEAR_ORDERS = (3, 5)
-#: (chapter, order) pairs whose (c) claims include the largest-stable-step search (budget:
-#: a Ch. 7 order-5 run of 20 s costs ~11 s CPU and the Ch. 5 order-5 search ~10 s in
-#: --fast, so the others get the 2 pi step only)
+#: (chapter, order) pairs whose (c) claims include the largest-stable-step search in every
+#: run mode (--fast budget: a Ch. 7 order-5 run of 20 s costs ~11 s CPU and the Ch. 5 order-5
+#: search ~10 s in --fast, so the others get the 2 pi step only there)
 NL_SCAN = (("ch5", 3),)
-SETTINGS = {"ch5": dict(chapter="ch5", gamma=10.0, weight=5.0, sim_modes=1,
-                        disturbance="additive", design_modes=1),
-            "ch7": dict(chapter="ch7", gamma=0.0, weight=5.0, i=4, sim_modes=6,
-                        perturbation=0.0, design_modes=3)}
+#: the pairs searched in the default and full runs (the default run's budget allows the
+#: Ch. 5 order-5 search, not the Ch. 7 ones: a 30 s Ch. 7 run costs seconds and the scan
+#: of the default resolution needs tens of them)
+NL_SCAN_DEFAULT = (("ch5", 3), ("ch5", 5))
+#: the pairs whose largest stable step is also searched with sensor noise (default and full
+#: runs only; the noisy Ch. 5 order-3 search costs ~13 s of CPU in the default run)
+NL_SCAN_NOISE_DEFAULT = (("ch5", 3),)
+SETTINGS: dict[str, dict[str, Any]] = {
+    "ch5": dict(chapter="ch5", gamma=10.0, weight=5.0, sim_modes=1, disturbance="additive",
+                design_modes=1),
+    "ch7": dict(chapter="ch7", gamma=0.0, weight=5.0, i=4, sim_modes=6, perturbation=0.0,
+                design_modes=3)}
 VARIANTS = ("state", "state_noise", "output", "output_noise")
 LABELS = {"state": "full state", "state_noise": "full state, noisy y",
           "output": "sensors (linear)", "output_noise": "sensors (linear), noisy"}
@@ -163,11 +174,28 @@ def _nl_design(chapter: str, order: int, weight: float) -> Any:
                                    modes=int(SETTINGS[chapter]["design_modes"]))
 
 
+def nl_scan(ctx: RunContext) -> tuple[tuple[str, int], ...]:
+    """(chapter, order) pairs of (c) whose largest stable step is searched in this run mode:
+    :data:`NL_SCAN` in --fast, :data:`NL_SCAN_DEFAULT` otherwise."""
+    return NL_SCAN if ctx.mode == "fast" else NL_SCAN_DEFAULT
+
+
+def nl_scan_noise(ctx: RunContext) -> tuple[tuple[str, int], ...]:
+    """(chapter, order) pairs of (c) whose largest stable step is also searched with sensor
+    noise: none in --fast, :data:`NL_SCAN_NOISE_DEFAULT` otherwise."""
+    return () if ctx.mode == "fast" else NL_SCAN_NOISE_DEFAULT
+
+
+def _scanned_txt(scan: tuple[tuple[str, int], ...]) -> str:
+    return ", ".join(f"{c.upper()} order {k}" for c, k in scan)
+
+
 def _nl_measure(ctx: RunContext, chapter: str) -> dict[str, Any]:
     """(c): per order of :data:`NONLINEAR_ORDERS`, the 2 pi step without and with noise
     (verdict of the chapter's criterion, rms tip error over the last window) and, where
-    :data:`NL_SCAN` allows it, the largest stable step."""
+    :func:`nl_scan` allows it, the largest stable step."""
     cfg = _cfg(ctx, chapter)
+    scan, scan_noise = nl_scan(ctx), nl_scan_noise(ctx)
 
     def compute() -> dict[str, Any]:
         crit = steps.criterion(cfg)
@@ -191,13 +219,17 @@ def _nl_measure(ctx: RunContext, chapter: str) -> dict[str, Any]:
                     (r.tip_rad[sel] - r.reference[sel]) ** 2))) if r.reached_end
                     else float("nan"))
             row["max_step"] = (_search(nonlinear_output_loop(cfg, d, 1.0), cfg)
-                               if (chapter, k) in NL_SCAN else None)
+                               if (chapter, k) in scan else None)
+            row["max_step_noise"] = (_search(nonlinear_output_loop(cfg, d, 1.0, noise=sensor_noise(
+                list(SENSORS), t_final=_noise_horizon(cfg), seed=NOISE_SEED, dt=NOISE_DT)), cfg)
+                if (chapter, k) in scan_noise else None)
             out[str(k)] = row
         return out
 
     key = {"experiment": "fb-nl", "chapter": chapter, "cfg": cfg, "sensors": SENSORS,
            "gamma_factor": GAMMA_FACTOR, "noise": [NOISE_DT, NOISE_SEED],
-           "orders": NONLINEAR_ORDERS, "scan": [k for c, k in NL_SCAN if c == chapter],
+           "orders": NONLINEAR_ORDERS, "scan": [k for c, k in scan if c == chapter],
+           "scan_noise": [k for c, k in scan_noise if c == chapter],
            "version": 1}
     return ctx.cached(key, compute)
 
@@ -211,7 +243,7 @@ def _loop(cfg: dict[str, Any], chapter: str, variant: str, amplitude: float) -> 
 
 
 def _search(loop: ClosedLoop, cfg: dict[str, Any]) -> float:
-    res = max_stable_step(loop, amplitudes=steps.scan_amplitudes(cfg),
+    res = max_stable_step(loop, amplitudes=[float(a) for a in steps.scan_amplitudes(cfg)],
                           resolution=float(cfg["resolution"]),
                           horizon=float(cfg["horizon"]), criterion=steps.criterion(cfg),
                           rtol=float(cfg["rtol"]), atol=float(cfg["atol"]), dt_out=0.02,
@@ -327,7 +359,9 @@ def run(ctx: RunContext) -> ChapterResult:
                  f"seeded sensor noise ({noise_txt}); the nonlinear observer-based controller "
                  "(Isidori-Astolfi, orders 3 and 5, with integral action on the tip error) "
                  "gets the 2 pi step with and without noise in both settings and the largest "
-                 "stable step in the Ch. 5 setting at order 3 only (budget).")
+                 f"stable step for {_scanned_txt(nl_scan(ctx))} only"
+                 + (f" (with sensor noise also for {_scanned_txt(nl_scan_noise(ctx))})"
+                    if nl_scan_noise(ctx) else "") + " (budget).")
     return out
 
 
@@ -349,6 +383,12 @@ def _nl_claims(ch: str, cfg: dict[str, Any], nl: dict[str, Any], sens: str, nois
         else:
             scan = (f"largest stable step {_step_txt(float(r['max_step']), cap)} (order-1 "
                     f"full-state regulator: {_step_txt(state_step, cap)})")
+        scan_noise = ""
+        if r.get("max_step_noise") is not None:
+            scan_noise = (f"; largest stable step with sensor noise "
+                          f"{_step_txt(float(r['max_step_noise']), cap)}")
+            if r.get("max_step") is not None:
+                scan_noise += f" (without: {_step_txt(float(r['max_step']), cap)})"
         where = ("in the design coordinates (5.3), additive disturbance (5.9)" if ch == "ch5"
                  else f"on the {int(SETTINGS[ch]['design_modes'])}-mode modal arm")
         how = (f"extension beyond the thesis: observer-based controller of Isidori & Astolfi "
@@ -375,7 +415,7 @@ def _nl_claims(ch: str, cfg: dict[str, Any], nl: dict[str, Any], sens: str, nois
             thesis=(f"Extension (Ch. 8): with sensor noise, the order-{k} observer-based "
                     f"controller still stabilises the {ch.upper()} arm for a 2 pi step"),
             measured=f"2 pi step with sensor noise: {run_txt('_noise')}; without noise: "
-                     f"{run_txt('')}", unit="",
+                     f"{run_txt('')}{scan_noise}", unit="",
             holds=bool(r["step_2pi_noise"]), how=how + f"; sensor noise: {noise_txt}"))
     return claims
 
@@ -417,7 +457,8 @@ def _bar_figure(ctx: RunContext, results: dict[str, dict[str, Any]]) -> FigureOu
         rows = [results[ch].get("nl", {}).get(str(o), {}) for ch in results]
         a1.bar(x + (k - (nb - 1) / 2) * w,
                [np.nan if r.get("max_step") is None else r["max_step"] for r in rows], w,
-               label=f"sensors, nonlinear order {o} + integral (searched: Ch. 5, order 3)",
+               label=f"sensors, nonlinear order {o} + integral (searched: "
+                     f"{_scanned_txt(nl_scan(ctx))})",
                hatch="//")
         a2.bar(x + (k - (nb - 1) / 2) * w, [r.get("tip_rms", np.nan) for r in rows], w,
                label=f"sensors, nonlinear order {o}: 2 pi step", hatch="//")
@@ -436,5 +477,6 @@ def _bar_figure(ctx: RunContext, results: dict[str, dict[str, Any]]) -> FigureOu
                      f"position, without and with seeded sensor noise (bars at {cap:g} rad "
                      "are the scan limit, lower bounds); hatched: the nonlinear observer-"
                      "based controllers of orders 3 and 5 with integral action (largest step "
-                     "searched for Ch. 5, order 3 only; tip error of their 2 pi step, "
+                     f"searched for {_scanned_txt(nl_scan(ctx))} only; tip error of their 2 pi "
+                     "step, "
                      "missing where it did not settle).")

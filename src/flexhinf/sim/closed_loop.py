@@ -37,6 +37,7 @@ from . import _loop
 from . import _protocol as P_
 from .controllers import ControllerForm, Measurement, as_controller
 from .noise import MeasurementNoise
+from .polynomial import PackedPolynomial, empty_polynomial, pack_polynomial
 from .signals import Signal, as_signal
 from .status import DEFLECTION_BOUND, MASS_MARGIN, REACHED_END, RunStatus, SettleSpec
 
@@ -56,11 +57,12 @@ class LinearPlant:
     @classmethod
     def from_modal(cls, mm: object, *, delta_A: object = None, k: float = 0.0) -> LinearPlant:
         """Modal model (6.7) ``mm`` with the constant perturbation A + k Delta_A (Ch. 6)."""
-        A = np.array(mm.A, dtype=float)  # type: ignore[attr-defined]
+        A = np.array(mm.A, dtype=np.float64)  # type: ignore[attr-defined]
         if delta_A is not None:
             dA = check_matrix("delta_A", delta_A, shape=A.shape)
             A = A + check_scalar("k", k) * dA
-        return cls(A, np.asarray(mm.B, float).reshape(-1), np.asarray(mm.C, float))  # type: ignore[attr-defined]
+        return cls(A, np.asarray(mm.B, np.float64).reshape(-1),  # type: ignore[attr-defined]
+                   np.asarray(mm.C, np.float64))  # type: ignore[attr-defined]
 
     @property
     def n(self) -> int:
@@ -251,6 +253,9 @@ class ClosedLoop:
         elif meas.kind == "modal":
             blocks["Td"] = meas.modal_model.T  # type: ignore[attr-defined]
         P, Q = f.poly, f.dpoly
+        dyn = _dynamic_map_blocks(P, Q, f.n_states)
+        if dyn is not None:  # the torque polynomial is the last output of the dynamic map
+            P = empty_polynomial(P.n_vars)
         rp, rt, rv = self.reference.packed()
         dp, dt, dv = self.disturbance.packed()
         nz = self.noise
@@ -258,21 +263,27 @@ class ClosedLoop:
             fp=np.r_[self.torque_limit, payload, 1e6, math.inf, fp_tail], pert=pert,
             Sel=meas.select, er=meas.e_ref, erd=meas.e_ref_rate, F=f.F, G=f.G, Cc=f.Cc,
             Dc=f.Dc, coef=P.coef[:, 0] if P.coef.size else np.zeros(0),
-            dcoef=Q.coef.T if Q.coef.size else np.zeros(0), ref_p=rp, ref_t=rt,
+            ref_p=rp, ref_t=rt,
             ref_v=rv, dist_p=dp, dist_t=dt, dist_v=dv,
             valid=np.array([math.inf, MASS_MARGIN, nz.dt if nz is not None else 0.0]))
         if nz is not None:
             blocks["noise"] = nz.samples
+        ints = {"parent": P.parent, "var": P.var}
+        if dyn is not None:
+            blocks.update(dcoef=dyn["dcoef"], dsc=dyn["dsc"], dbu=dyn["dbu"])
+            ints.update({k: dyn[k] for k in ("dparent", "dvar", "dcols", "dsk", "dsj")})
         header = P_.Header(
             plant_kind=kind, n_plant=n, meas_kind=P_.MEAS_CODES[meas.kind],
             n_coords=meas.n_coords, n_meas=meas.n_meas, n_eta=f.n_states,
             m_design=meas.design_modes,
             torque_mode=P_.TORQUE_SATURATE if self.torque_mode == "saturate" else P_.TORQUE_STOP,
-            perturbation_on=pert_on, n_poly=P.parent.size, n_dpoly=Q.parent.size,
+            perturbation_on=pert_on, n_poly=P.parent.size,
+            n_dpoly=0 if dyn is None else dyn["dparent"].size,
             noise_kind=P_.NOISE_NONE if nz is None else P_.NOISE_LINEAR,
-            noise_samples=0 if nz is None else nz.samples.shape[0])
-        fl, il = P_.pack(header, blocks, {"parent": P.parent, "var": P.var,
-                                          "dparent": Q.parent, "dvar": Q.var})
+            noise_samples=0 if nz is None else nz.samples.shape[0],
+            n_ddense=0 if dyn is None else dyn["dcols"].size,
+            n_dsparse=0 if dyn is None else dyn["dsk"].size)
+        fl, il = P_.pack(header, blocks, ints)
         return fl, il, consts
 
     def packed(self, *, divergence_bound: float = 1e6, state_bound: float = math.inf,
@@ -502,6 +513,75 @@ def _initial(loop: ClosedLoop, x0: object, eta0: object) -> np.ndarray:
     return z
 
 
+#: an output column of the dynamic map is evaluated densely (one fused axpy over all nodes)
+#: when more than this fraction of the nodes have a nonzero coefficient in it, otherwise
+#: from its (node, output, value) triples (a gathered multiply-add costs a few dense ones)
+DENSE_FRACTION = 0.125
+
+
+def _dynamic_map_blocks(P: PackedPolynomial, Q: PackedPolynomial | None,
+                        n_eta: int) -> dict[str, np.ndarray] | None:
+    """Protocol blocks of the dynamic map [q; p]([s, eta]) of a polynomial dynamic
+    controller (None without a state polynomial q).
+
+    q (n_eta outputs) and the torque polynomial p share one monomial tree (the union of
+    their monomials, so each monomial of [s, eta] is evaluated once per right-hand side);
+    the part of q that is a constant vector times p is split off (:func:`_torque_factor`);
+    the outputs with more than :data:`DENSE_FRACTION` nonzero coefficients go to the dense
+    block ``dcoef`` (nodes x dense outputs, row-major), the others to (node, output, value)
+    triples.  The values are those of q and p (only regrouped): see ``_loop._dyn_eval``.
+    """
+    if Q is None or Q.parent.size == 0:
+        return None
+    nq = Q.coefficients.shape[1]
+    E = np.vstack([Q.exponents, P.exponents]) if P.exponents.size else Q.exponents
+    Cm = np.zeros((E.shape[0], nq + 1))
+    Cm[:Q.exponents.shape[0], :nq] = Q.coefficients
+    Cm[Q.exponents.shape[0]:, nq] = P.coefficients[:, 0] if P.coefficients.size else 0.0
+    T = pack_polynomial(E, Cm, name="dynamic map")
+    C = T.coef.copy()
+    bu = _torque_factor(C, nq)
+    nnz = np.count_nonzero(C, axis=0)
+    dense = np.nonzero(nnz > DENSE_FRACTION * C.shape[0])[0].astype(np.int64)
+    sparse = np.setdiff1d(np.arange(C.shape[1]), dense)
+    kk, jj = np.nonzero(C[:, sparse].T)  # (output, node) pairs, each output in node order
+    return {"dparent": T.parent, "dvar": T.var, "dcols": dense,
+            "dcoef": np.ascontiguousarray(C[:, dense]),
+            "dsk": jj.astype(np.int64), "dsj": sparse[kk].astype(np.int64),
+            "dsc": C[:, sparse].T[kk, jj].copy(), "dbu": bu}
+
+
+def _torque_factor(C: np.ndarray, nq: int) -> np.ndarray:
+    """Split ``C[:, j] = r_j + b_j C[:, nq]`` (the state-map columns j < nq against the torque
+    column nq; b_j the median ratio on the support of column nq) where that makes column j at
+    least twice as sparse; ``C`` is overwritten
+    with the r_j, the b_j (zero elsewhere) are returned.
+
+    An observer-based controller's state map holds ``g2 u`` with u = p the torque law; with
+    g2 constant, b = g2 and r is the rest (``eta'_j = r_j + b_j p``, p evaluated once).
+    Entries of r_j with ``|r| <= 8 eps (|C_kj| + |b_j C_k,nq|)`` are the rounding of the
+    split and are set to zero: each output changes by at most ~16 eps times the sum of the
+    absolute values of its terms.
+    """
+    bu = np.zeros(nq)
+    p = C[:, nq]
+    sup = p != 0
+    if not np.any(sup):
+        return bu
+    eps = np.finfo(float).eps
+    for j in range(nq):
+        c = C[:, j]
+        b = float(np.median(c[sup] / p[sup]))  # the ratio on most of p's support
+        if b == 0.0:
+            continue
+        r = c - b * p
+        r[np.abs(r) <= 8 * eps * (np.abs(c) + np.abs(b * p))] = 0.0
+        if 2 * np.count_nonzero(r) <= np.count_nonzero(c):
+            C[:, j] = r
+            bu[j] = b
+    return bu
+
+
 _REASONS = {
     _loop.REASON_NONE: "reached t_final",
     _loop.REASON_NONFINITE: "state became non-finite",
@@ -605,14 +685,17 @@ def _make_result(loop: ClosedLoop, L: tuple, t: np.ndarray, Z: np.ndarray, U: np
     C = np.zeros((t.size, meas.n_coords))
     S = np.zeros((t.size, meas.n_meas))
     if t.size:
-        _loop.loop_outputs(*L, np.ascontiguousarray(t), np.ascontiguousarray(Z), scale, C, S)
+        fl_, il_, consts_ = L
+        _loop.loop_outputs(fl_, il_, consts_, np.ascontiguousarray(t), np.ascontiguousarray(Z),
+                           scale, C, S)
     x = Z[:, :n]
-    arm = isinstance(loop.plant, ArmModel)
-    if arm:
-        tip = loop.plant.tip(x, "rad") if t.size else np.zeros(0)
-        tip_m = loop.plant.structure.length * tip
+    plant = loop.plant
+    arm = isinstance(plant, ArmModel)
+    if isinstance(plant, ArmModel):
+        tip = plant.tip(x, "rad") if t.size else np.zeros(0)
+        tip_m = plant.structure.length * tip
     else:
-        Cp = loop.plant.C
+        Cp = plant.C
         tip = (x @ np.asarray(Cp, float).reshape(-1, n)[0]) if Cp is not None else x[:, 0]
         tip_m = np.full(t.size, np.nan)
     d = loop.disturbance(t) if t.size else np.zeros(0)
@@ -725,11 +808,12 @@ def simulate_batch(loop: ClosedLoop, *, t_final: float, x0: object = None,
         numba.set_num_threads(old)
     wall = time.perf_counter() - t0
     x = ZO[:, :, :n]
-    arm = isinstance(loop.plant, ArmModel)
-    if arm:
-        tip = x[..., 0] + x[..., 1:loop.plant.m + 1] @ loop.plant.structure.tip_rad
+    plant = loop.plant
+    arm = isinstance(plant, ArmModel)
+    if isinstance(plant, ArmModel):
+        tip = x[..., 0] + x[..., 1:plant.m + 1] @ plant.structure.tip_rad
     else:
-        Cp = loop.plant.C
+        Cp = plant.C
         tip = x @ np.asarray(Cp, float).reshape(-1, n)[0] if Cp is not None else x[..., 0]
     status = np.array([_status(int(info[k, 0]), t_out[:int(info[k, 2])],
                                tip[k, :int(info[k, 2])], RO[k, :int(info[k, 2])], spec)
