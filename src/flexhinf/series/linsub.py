@@ -59,76 +59,13 @@ def _heads(n: int, d: int, r: int) -> tuple[np.ndarray, np.ndarray]:
     return sel, s
 
 
-@cache
-def _binary_terms(smax: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(a, b, tgt) with ``out.flat[tgt[i]] += P1.flat[a[i]] * P2.flat[b[i]]`` giving
-    ``out[s, q, p] = sum_j P1[s - p, j] P2[p, q - j]`` for all s <= smax."""
-    D = smax + 1
-    tgt, a, b = [], [], []
-    for s in range(D):
-        for p in range(s + 1):
-            for j in range(s - p + 1):
-                for i in range(p + 1):  # i = q - j
-                    tgt.append((s * D + (j + i)) * D + p)
-                    a.append((s - p) * D + j)
-                    b.append(p * D + i)
-    ai, bi, ti = np.array(a), np.array(b), np.array(tgt)
-    for arr in (ai, bi, ti):
-        arr.setflags(write=False)
-    return ai, bi, ti
-
-
-def binary_form_stack(G: np.ndarray, smax: int) -> np.ndarray:
-    """``out[k, s, q, p]``: coefficient of ``x^(s-q) y^q`` in
-    ``(g00 x + g01 y)^(s-p) (g10 x + g11 y)^p`` for the 2x2 matrices ``G[k]``.
-
-    The matrices of :func:`flexhinf.series._kernels.binary_form_matrices` for all rotations
-    of a plan at once (one vectorised NumPy evaluation instead of one kernel call per
-    rotation; entries with ``q > s`` or ``p > s`` are zero).
-    """
-    G = np.asarray(G, dtype=complex)
-    K, D = G.shape[0], smax + 1
-    P1 = np.zeros((K, D, D), dtype=complex)  # P1[k, m, j]: y^j in (g00 + g01 y)^m
-    P2 = np.zeros((K, D, D), dtype=complex)
-    P1[:, 0, 0] = P2[:, 0, 0] = 1.0
-    g00, g01 = G[:, 0, 0, None], G[:, 0, 1, None]
-    g10, g11 = G[:, 1, 0, None], G[:, 1, 1, None]
-    for m in range(1, D):
-        P1[:, m, :] = P1[:, m - 1] * g00
-        P1[:, m, 1:] += P1[:, m - 1, :-1] * g01
-        P2[:, m, :] = P2[:, m - 1] * g10
-        P2[:, m, 1:] += P2[:, m - 1, :-1] * g11
-    a, b, tgt = _binary_terms(smax)
-    prod = (P1.reshape(K, D * D)[:, a] * P2.reshape(K, D * D)[:, b]).reshape(-1)
-    # the sums over the terms of each target: bincount (a matrix product with a 0/1
-    # matrix costs more, mostly in BLAS threads, for these small sizes)
-    where = (np.arange(K)[:, None] * D ** 3 + tgt[None, :]).reshape(-1)
-    out = np.bincount(where, prod.real, minlength=K * D ** 3) + 1j * np.bincount(
-        where, prod.imag, minlength=K * D ** 3)
-    return out.reshape(K, D, D, D)
-
-
-#: rotation matrices of recently used plans: (id(plan), d, adjoint) -> (plan, stack); the
-#: entry keeps its plan alive, so the id stays valid
-_STACKS: dict[tuple[int, int, bool], tuple[RotationPlan, np.ndarray]] = {}
-_STACKS_MAX = 32
-
-
-def _plan_stack(plan: RotationPlan, d: int, adjoint: bool) -> np.ndarray:
-    """:func:`binary_form_stack` of the plan's rotations (conjugate-transposed and in
-    reverse order with ``adjoint``), cached per plan and degree."""
-    key = (id(plan), d, adjoint)
-    hit = _STACKS.get(key)
-    if hit is not None and hit[0] is plan:
-        return hit[1]
-    Gs = [G for _, G in plan.rotations]
-    if adjoint:
-        Gs = [G.conj().T for G in reversed(Gs)]
-    stack = binary_form_stack(np.array(Gs).reshape(-1, 2, 2), d)
-    if len(_STACKS) >= _STACKS_MAX:
-        _STACKS.pop(next(iter(_STACKS)))
-    _STACKS[key] = (plan, stack)
-    return stack
+def _rotation_matrices(G: np.ndarray, d: int) -> np.ndarray:
+    """The binary-form matrices of one 2x2 rotation ``G`` up to degree ``d``, by the
+    kernel's recurrence (:func:`flexhinf.series._kernels.binary_form_matrices`)."""
+    smats = np.zeros((d + 1, d + 1, d + 1), dtype=complex)
+    K.binary_form_matrices(complex(G[0, 0]), complex(G[0, 1]), complex(G[1, 0]),
+                           complex(G[1, 1]), d, smats)
+    return smats
 
 
 def _apply_rotation(block: np.ndarray, n: int, d: int, r: int, smats: np.ndarray) -> None:
@@ -164,15 +101,14 @@ def substitute(block: np.ndarray, n: int, d: int, plan: RotationPlan, *,
         M = plan_matrix(plan)
         M = M.conj().T if adjoint else M
         return (M.T @ work).reshape(shp)
-    stack = _plan_stack(plan, d, adjoint)
     if not adjoint:
-        for k, (r, _) in enumerate(plan.rotations):
-            _apply_rotation(work, n, d, r, stack[k])
+        for r, G in plan.rotations:
+            _apply_rotation(work, n, d, r, _rotation_matrices(G, d))
         _apply_diag(work, n, d, plan.diag)
     else:
         _apply_diag(work, n, d, plan.diag.conj())
-        for k, (r, _) in enumerate(reversed(plan.rotations)):
-            _apply_rotation(work, n, d, r, stack[k])
+        for r, G in reversed(plan.rotations):
+            _apply_rotation(work, n, d, r, _rotation_matrices(G.conj().T, d))
     return work.reshape(shp)
 
 
