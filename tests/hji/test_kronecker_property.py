@@ -4,7 +4,7 @@ and the monomial-basis solver agrees with the Kronecker-form baseline to 1e-9.""
 import math
 
 import numpy as np
-from hypothesis import assume, given, settings
+from hypothesis import assume, example, given, settings
 from hypothesis import strategies as st
 
 from flexhinf.exceptions import InfeasibleGammaError
@@ -29,6 +29,9 @@ def rel_err(a, b):
 @given(n=st.integers(1, 3), m=st.integers(1, 2), r=st.integers(0, 2),
        order=st.integers(1, 4), seed=st.integers(0, 10**6))
 @settings(max_examples=25, deadline=None)
+# the draw CI found (control coefficients up to 6e8): 1.2e-10 with the per-rotation
+# recurrence of series.linsub, 1.1e-9 with a vectorised variant that was reverted
+@example(n=3, m=1, r=1, order=4, seed=3)
 def test_series_vs_kronecker_and_residual_order(n, m, r, order, seed):
     A, F, B, K, R = random_system(n, m, r, seed)
     gamma = math.inf
