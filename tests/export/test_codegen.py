@@ -1,7 +1,8 @@
 """Generated C / Python / MATLAB code agrees with the polynomial it was generated from.
 
 Reference values: a direct evaluation ``sum_k c_k prod_i x_i^e_ki`` written in this test
-(independent of the nested form of the generator); C compiled with the system compiler.
+(independent of the nested form of the generator); C compiled with the system compiler;
+MATLAB run in GNU Octave (one Octave process for the module, see tests/export/_octave.py).
 """
 
 import math
@@ -101,7 +102,7 @@ def test_matlab_export_text_evaluates_like_the_polynomial(tmp_path):
     # no MATLAB / Octave here: translate the 1-based function body to Python and evaluate it
     ctrl = _random_ctrl(m=1, seed=5)
     out = export_matlab(ctrl, tmp_path, prefix="ctl")
-    assert set(out) == {"u", "V", "eta_dot"}
+    assert set(out) == {"u", "V", "eta_dot", "init", "step"}
     text = out["u"].read_text()
     assert text.startswith("function u = ctl_u(x)")
     body = [ln for ln in text.splitlines()[1:] if not ln.startswith("%") and ln != "end"]
@@ -131,6 +132,54 @@ def test_export_directory_that_is_a_file(tmp_path):
 def test_bad_prefix(tmp_path, prefix):
     with pytest.raises(ExportError, match="prefix"):
         export_c(_random_ctrl(), tmp_path, prefix=prefix)
+
+
+def test_prefix_rules_of_matlab_and_python(tmp_path):
+    # MATLAB identifiers start with a letter; a Python module cannot be named by a keyword
+    export_c(_random_ctrl(), tmp_path / "c", prefix="_ctl")  # a valid C name
+    with pytest.raises(ExportError, match="MATLAB function name must start with a letter"):
+        export_matlab(_random_ctrl(), tmp_path / "m", prefix="_ctl")
+    with pytest.raises(ExportError, match="Python keyword"):
+        export_python(_random_ctrl(), tmp_path / "p", prefix="class")
+    assert not (tmp_path / "m").exists() and not (tmp_path / "p").exists()
+
+
+def test_matlab_files_in_octave(tmp_path):
+    """Generated ``PREFIX_u.m``, ``PREFIX_V.m``, ``PREFIX_eta_dot.m`` run in GNU Octave
+    against the direct monomial sum: a static controller (no states, two controls) and one
+    with a state (u, V and eta' = F eta + G s)."""
+    from tests.export._octave import octave_executable, run_octave
+
+    exe = octave_executable()
+    static = _random_ctrl(n=4, order=5, n_states=0, m=2, seed=7)
+    dyn = _random_ctrl(n=5, order=4, n_states=1, m=2, seed=8)
+    X = {"st": np.random.default_rng(1).uniform(-1.2, 1.2, (25, 4)),
+         "dy": np.random.default_rng(2).uniform(-1.2, 1.2, (25, 5))}
+    script = ["format long;"]
+    for tag, c in (("st", static), ("dy", dyn)):
+        out = export_matlab(c, tmp_path, prefix=f"{tag}_ctl")
+        assert ("init" in out) == (c.n_states > 0)
+        np.savetxt(tmp_path / f"{tag}_x.txt", X[tag], fmt="%.17g")
+        script += [f"X = load('-ascii', '{tag}_x.txt'); fid = fopen('{tag}_out.txt', 'w');",
+                   "for k = 1:rows(X)", "  x = X(k, :)';",
+                   f"  fprintf(fid, '%.17g ', {tag}_ctl_u(x), {tag}_ctl_V(x));"]
+        if c.n_states:
+            script.append(f"  fprintf(fid, '%.17g ', {tag}_ctl_eta_dot(x));")
+        script += ["  fprintf(fid, '\\n');", "end", "fclose(fid);"]
+    run_octave(exe, tmp_path, "\n".join(script) + "\n")
+    for tag, c in (("st", static), ("dy", dyn)):
+        got = np.loadtxt(tmp_path / f"{tag}_out.txt")
+        for j in range(2):
+            ref = _direct(c.u_exponents, c.u_coefficients[:, j], X[tag])
+            sc = _scale(c.u_exponents, c.u_coefficients[:, j], X[tag])
+            assert np.all(np.abs(got[:, j] - ref) <= 1e-12 * sc), tag
+        ref = _direct(c.v_exponents, c.v_coefficients[:, 0], X[tag])
+        sc = _scale(c.v_exponents, c.v_coefficients[:, 0], X[tag])
+        assert np.all(np.abs(got[:, 2] - ref) <= 1e-12 * sc), tag
+        if c.n_states:
+            nm = c.n_meas
+            ed = X[tag][:, nm:] @ c.F.T + X[tag][:, :nm] @ c.G.T
+            np.testing.assert_allclose(got[:, 3:], ed, rtol=1e-13, atol=1e-15)
 
 
 @needs_cc

@@ -9,7 +9,8 @@ References (independent of the code under test):
 * the exact ZOH discretisation ``expm`` of SciPy for the linear controller (RK4 is checked
   against it);
 * the continuous closed loop (the compiled simulator, Dormand-Prince) for the sampled loop;
-* generated C compiled with the system compiler, generated Python imported, both against
+* generated C compiled with the system compiler, generated Python imported and generated
+  MATLAB run in GNU Octave (one Octave process for the module), each against
   :class:`flexhinf.export.discrete.DiscreteController` on the same measured sequence.
 """
 
@@ -25,7 +26,13 @@ import pytest
 import scipy.linalg
 
 from flexhinf.exceptions import ControllerFileError, ControllerTypeError
-from flexhinf.export import export_c, export_python, load_controller, save_controller
+from flexhinf.export import (
+    export_c,
+    export_matlab,
+    export_python,
+    load_controller,
+    save_controller,
+)
 from flexhinf.export.data import FORMAT, FORMAT_V1, from_measured, from_observer
 from flexhinf.export.discrete import DiscreteController, max_substep, substeps
 from flexhinf.export.run import sim_controller
@@ -197,6 +204,63 @@ def test_generated_c_and_python_match_the_library(designs, which, dt, tmp_path):
     np.testing.assert_allclose(uc, ref, rtol=0, atol=1e-12 * scale)
     np.testing.assert_allclose(up, ref, rtol=0, atol=1e-12 * scale)
     assert substeps(dt, max_substep(c)) >= 1
+
+
+@pytest.fixture(scope="module")
+def octave_steps(designs, tmp_path_factory):
+    """Generated MATLAB init / step of both designs run in Octave (one process), 200
+    samples at dt = 1 ms and 4 ms each: {(which, dt): (u_octave, u_library, u_python)}."""
+    from tests.export._octave import octave_executable, run_octave
+
+    exe = octave_executable()
+    d = tmp_path_factory.mktemp("octave_steps")
+    cases, script = {}, ["format long;"]
+    for which in ("linear", "hji"):
+        c = designs[which][1]
+        files = export_matlab(c, d, prefix=f"{which}_of")
+        assert set(files) == {"u", "eta_dot", "init", "step"}
+        py = export_python(c, d / "py", prefix=f"{which}_of")["python"]
+        spec = importlib.util.spec_from_file_location(f"{which}_of_generated", py)
+        mod = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(mod)
+        Y, R = _measured_sequence(c.n_meas, N=200)
+        np.savetxt(d / f"{which}_in.txt", np.c_[R, Y], fmt="%.17g")
+        for dt in (1e-3, 4e-3):
+            tag = f"{which}_{int(dt * 1e3)}"
+            script += [f"D = load('-ascii', '{which}_in.txt'); st = {which}_of_init();",
+                       f"fid = fopen('{tag}_out.txt', 'w');",
+                       "for k = 1:rows(D)",
+                       f"  [u, st] = {which}_of_step(st, D(k, 2:end), D(k, 1), {dt!r});",
+                       "  fprintf(fid, '%.17g\\n', u);", "end", "fclose(fid);"]
+            k = mod.Controller()
+            up = np.array([k.step(list(Y[j]), float(R[j]), dt)[0] for j in range(len(R))])
+            cases[(which, dt)] = (tag, _library(c, Y, R, dt), up)
+    # the step's own input checks (an error() with the prefix's identifier)
+    script += ["st = linear_of_init();",
+               "try; linear_of_step(st, [1 2], 0, 1e-3); catch e; disp(e.identifier); end",
+               "try; linear_of_step(st, [1 2 3], 0, -1); catch e; disp(e.identifier); end"]
+    out = run_octave(exe, d, "\n".join(script) + "\n")
+    res = {key: (np.loadtxt(d / f"{tag}_out.txt"), ref, up)
+           for key, (tag, ref, up) in cases.items()}
+    return res, out
+
+
+@pytest.mark.parametrize("which", ["linear", "hji"])
+@pytest.mark.parametrize("dt", [1e-3, 4e-3])
+def test_generated_matlab_step_in_octave(octave_steps, which, dt):
+    """The generated MATLAB ``init`` / ``step`` (run in GNU Octave) agree with the library's
+    sampled controller and with the generated Python to 1e-12 of the control's range."""
+    res, _ = octave_steps
+    uo, ref, up = res[(which, dt)]
+    scale = np.max(np.abs(ref))
+    assert scale > 1e-3 and uo.shape == ref.shape == (200,)
+    np.testing.assert_allclose(uo, ref, rtol=0, atol=1e-12 * scale)
+    np.testing.assert_allclose(uo, up, rtol=0, atol=1e-12 * scale)
+
+
+def test_generated_matlab_step_checks_its_input(octave_steps):
+    _, out = octave_steps
+    assert "linear_of_step:y" in out and "linear_of_step:dt" in out
 
 
 def test_rk4_against_exact_zoh(designs):

@@ -14,8 +14,14 @@ round-trip (``repr``) literal, and there are no powers.  Generated files:
   results), ``void PREFIX_eta_dot(const double *x, double *eta_dot)`` (controllers with
   states, ``eta' = F eta + G s``) and ``PREFIX_driver.c``, a test driver reading points from
   stdin and printing u (and V) with 17 significant digits;
-* MATLAB: function files ``PREFIX_u.m``, ``PREFIX_V.m``, ``PREFIX_eta_dot.m`` (1-based);
-* Python: ``PREFIX.py`` with ``u(x)``, ``V(x)``, ``eta_dot(x)`` (no imports).
+* MATLAB (and GNU Octave): function files ``PREFIX_u.m``, ``PREFIX_V.m``,
+  ``PREFIX_eta_dot.m`` (1-based) and, for controllers with states, the sampled controller
+  ``st = PREFIX_init()`` / ``[u, st] = PREFIX_step(st, y, r, dt)``;
+* Python: ``PREFIX.py`` with ``u(x)``, ``V(x)``, ``eta_dot(x)`` (no imports) and, for
+  controllers with states, ``Controller().init()`` / ``.step(y, r, dt)``.
+
+The sampled controllers (``init`` / ``step``) of the three languages do the same arithmetic
+in the same order as :class:`flexhinf.export.discrete.DiscreteController`.
 
 ``x`` is always ``z = [s, eta]`` in the order of ``input_names`` (stated in every file).
 """
@@ -34,7 +40,8 @@ from .data import ControllerData
 from .discrete import max_substep
 from .files import write_atomic
 
-__all__ = ["export_c", "export_matlab", "export_python", "nested_terms"]
+__all__ = ["check_export_dir", "check_prefix", "export_c", "export_matlab", "export_python",
+           "nested_terms"]
 
 _PREFIX = re.compile(r"^[A-Za-z_][A-Za-z0-9_]{0,39}$")
 _C_KEYWORDS = {"auto", "break", "case", "char", "const", "continue", "default", "do",
@@ -143,13 +150,49 @@ def _channel(E: np.ndarray, c: np.ndarray, em: _Emitter) -> str:
     return em.expr(_build(E[keep], c[keep]))
 
 
-def _check_target(out_dir: str | Path, prefix: str) -> Path:
+def check_prefix(prefix: str, language: str = "c") -> str:
+    """``prefix`` if it names functions in ``language`` ("c", "matlab" or "python").
+
+    C: ``[A-Za-z_][A-Za-z0-9_]*``, at most 40 characters, not a C keyword; MATLAB also
+    needs a letter first (MATLAB identifiers cannot start with ``_``); Python: a C prefix
+    that is not a Python keyword (the file ``PREFIX.py`` is imported as a module).
+
+    Raises
+    ------
+    ExportError
+        ``prefix`` is not such a name (the message says what is allowed).
+    """
+    import keyword
+
     if not isinstance(prefix, str) or not _PREFIX.match(prefix) or prefix in _C_KEYWORDS:
         raise ExportError(f"prefix: must be a C identifier of at most 40 characters "
                           f"([A-Za-z_][A-Za-z0-9_]*, not a C keyword), got {prefix!r}")
+    if language == "matlab" and not prefix[0].isalpha():
+        raise ExportError(f"prefix: a MATLAB function name must start with a letter "
+                          f"([A-Za-z][A-Za-z0-9_]*), got {prefix!r}")
+    if language == "python" and keyword.iskeyword(prefix):
+        raise ExportError(f"prefix: {prefix!r} is a Python keyword; the generated module "
+                          f"{prefix}.py could not be imported")
+    return prefix
+
+
+def check_export_dir(out_dir: str | Path, option: str = "export directory") -> Path:
+    """``out_dir`` as a folder to write code into (it may not exist yet).
+
+    Raises
+    ------
+    ExportError
+        ``out_dir`` exists and is not a folder.
+    """
     d = Path(out_dir)
     if d.exists() and not d.is_dir():
-        raise ExportError(f"export directory {str(d)!r} exists and is not a directory")
+        raise ExportError(f"{option} {str(d)!r} exists and is not a directory")
+    return d
+
+
+def _check_target(out_dir: str | Path, prefix: str, language: str = "c") -> Path:
+    check_prefix(prefix, language)
+    d = check_export_dir(out_dir)
     try:
         d.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
@@ -365,11 +408,24 @@ def export_c(ctrl: ControllerData, out_dir: str | Path, *, prefix: str = "flexhi
 
 def export_matlab(ctrl: ControllerData, out_dir: str | Path, *, prefix: str = "flexhinf"
                   ) -> dict[str, Path]:
-    """Write MATLAB function files ``PREFIX_u.m`` (and ``PREFIX_V.m``, ``PREFIX_eta_dot.m``).
+    """Write MATLAB function files ``PREFIX_u.m`` (and ``PREFIX_V.m``, ``PREFIX_eta_dot.m``,
+    ``PREFIX_init.m``, ``PREFIX_step.m``).
 
-    ``x`` is a vector in the order of ``input_names`` (1-based: ``x(1)`` is entry 0).
+    ``x`` is a vector in the order of ``input_names`` (1-based: ``x(1)`` is entry 0).  For a
+    controller with states, ``st = PREFIX_init()`` returns the state struct (``st.eta``, a
+    column of zeros) and ``[u, st] = PREFIX_step(st, y, r, dt)`` is one sample of
+    :class:`flexhinf.export.discrete.DiscreteController` (same substep rule and order of
+    operations); the files run in MATLAB and GNU Octave.
+
+    Returns the paths by role (``u``, ``V``, ``eta_dot``, ``init``, ``step``).
+
+    Raises
+    ------
+    ExportError
+        ``out_dir`` is a file or cannot be created, or ``prefix`` is not a MATLAB
+        identifier (letter first).
     """
-    d = _check_target(out_dir, prefix)
+    d = _check_target(out_dir, prefix, "matlab")
     P = prefix
     head = _comment(ctrl, "% ")
     out: dict[str, Path] = {}
@@ -400,14 +456,64 @@ def export_matlab(ctrl: ControllerData, out_dir: str | Path, *, prefix: str = "f
         lines += [ln.replace("\n        ", " ...\n        ")
                   for ln in _poly_rows(ctrl, em, "eta_dot")] + ["end\n"]
         out["eta_dot"] = write_atomic(d / f"{P}_eta_dot.m", "\n".join(lines).encode())
+        init, step = _m_step(ctrl, P, head)
+        out["init"] = write_atomic(d / f"{P}_init.m", "\n".join(init).encode())
+        out["step"] = write_atomic(d / f"{P}_step.m", "\n".join(step).encode())
     return out
+
+
+def _m_step(ctrl: ControllerData, P: str, head: str) -> tuple[list[str], list[str]]:
+    """``PREFIX_init.m`` / ``PREFIX_step.m`` (module :mod:`flexhinf.export.discrete`)."""
+    nm, ns, ni = ctrl.n_meas, ctrl.n_states, ctrl.n_inputs
+    U = P.upper()
+    hm = _h_max_literal(ctrl)
+    gain = "; ".join(_lit(v) for v in ctrl.reference_gain)
+    init = [f"function st = {P}_init()",
+            f"%{U}_INIT  state of the sampled controller: st.eta = zeros({ns}, 1).",
+            f"%   st = {P}_init() starts the controller (eta = 0, the design's initial state);",
+            f"%   then [u, st] = {P}_step(st, y, r, dt) once per sample.", head,
+            f"st = struct('eta', zeros({ns}, 1));", "end\n"]
+    nsub = ([f"H_MAX = {hm};", "n = fix(dt / H_MAX);", "if n * H_MAX < dt", "    n = n + 1;",
+             "end", "n = max(n, 1);"] if hm is not None else ["n = 1;"])
+    e = f"{nm + 1}:{ni}"
+    step = [f"function [u, st] = {P}_step(st, y, r, dt)",
+            f"%{U}_STEP  one sample of the sampled controller (flexhinf.export.discrete).",
+            f"%   [u, st] = {P}_step(st, y, r, dt): y = the {nm} measurements (in the order of",
+            f"%   entries 0..{nm - 1} of x below), r = the reference, dt > 0 the sample period "
+            "[s].",
+            f"%   s = y - r * REFERENCE_GAIN; u = u_k = {P}_u([s; eta_k]) (hold it until the",
+            "%   next sample); eta is advanced over dt by classical RK4 with s held, in",
+            "%   N = ceil(dt / H_MAX) equal substeps (H_MAX = 0.5 / rho(A_eta), "
+            "A_eta the state",
+            f"%   Jacobian of the controller at 0).  Start with st = {P}_init().", head,
+            f"REFERENCE_GAIN = [{gain}];",
+            f"if numel(y) ~= {nm}",
+            f"    error('{P}_step:y', 'y: expected {nm} measurements, got %d', numel(y));",
+            "end",
+            "if ~(isscalar(dt) && isfinite(dt) && dt > 0)",
+            f"    error('{P}_step:dt', 'dt: the sample period must be positive and finite');",
+            "end",
+            "z = [y(:) - r * REFERENCE_GAIN; st.eta(:)];",
+            f"u = {P}_u(z);", *nsub, "h = dt / n;", "zt = z;",
+            "for j = 1:n",
+            f"    k1 = {P}_eta_dot(z);",
+            f"    zt({e}) = z({e}) + 0.5 * h * k1;",
+            f"    k2 = {P}_eta_dot(zt);",
+            f"    zt({e}) = z({e}) + 0.5 * h * k2;",
+            f"    k3 = {P}_eta_dot(zt);",
+            f"    zt({e}) = z({e}) + h * k3;",
+            f"    k4 = {P}_eta_dot(zt);",
+            f"    z({e}) = z({e}) + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4);",
+            "end",
+            f"st.eta = z({e});", "end\n"]
+    return init, step
 
 
 def export_python(ctrl: ControllerData, out_dir: str | Path, *, prefix: str = "flexhinf"
                   ) -> dict[str, Path]:
     """Write ``PREFIX.py``: plain Python (no imports) with ``u(x)``, ``V(x)``, ``eta_dot(x)``
     and the constants ``INPUT_NAMES``, ``CONTROL_NAMES``, ``MODEL_HASH``, ``GAMMA``."""
-    d = _check_target(out_dir, prefix)
+    d = _check_target(out_dir, prefix, "python")
     head = _comment(ctrl, "# ")
     g = "float('inf')" if ctrl.gamma == float("inf") else repr(float(ctrl.gamma))
     lines = [head, "", f"INPUT_NAMES = {tuple(ctrl.input_names)!r}",

@@ -28,6 +28,12 @@ a tip position in m, 0 on rates), with the sensors stored as their ``[[sensor]]`
   stored assembled as the polynomial ``h(z)`` (``F = G = 0``) of
   :meth:`flexhinf.hji.output_feedback.ObserverController.polynomials`.
 
+The observer-based controller of an HJI spec with a ``[measurement]`` table
+(``flexhinf hji SPEC --measure``, kind ``"hji-spec-output"``, measurement ``"outputs"``)
+reads the spec's measured outputs ``y = h2(x) + k21 w`` as they are: ``s = y``
+(``reference_gain = 0``: there is no reference), ``eta = xi`` (the observer state, in the
+spec's state order), ``xi' = F(xi, y)``, ``u = H(xi)``.
+
 How ``s`` is formed from the arm (``measurement``):
 
 * ``"design"``: the design coordinates (5.3) ``[y, delta, p_theta, p_delta]`` of the design
@@ -36,7 +42,8 @@ How ``s`` is formed from the arm (``measurement``):
   (6.7) ``T``) and ``x_d = [theta, delta_1..m_d, theta', delta'_1..m_d]`` the first ``m_d``
   modes of the physical state (2.10);
 * ``"state"``: the state of an HJI spec, as it is (``flexhinf hji``);
-* ``"sensors"``: the arm's sensors (``sensors``, in order) minus the reference (above).
+* ``"sensors"``: the arm's sensors (``sensors``, in order) minus the reference (above);
+* ``"outputs"``: the measured outputs of an HJI spec's ``[measurement]`` table, in order.
 
 ``model_hash`` identifies the design model (parameters, modes, friction); a controller is
 refused on another model unless the caller says so.
@@ -64,12 +71,13 @@ __all__ = ["FORMAT", "FORMAT_V1", "KINDS", "MEASUREMENTS", "OUTPUT_KINDS", "Cont
 #: written as format 1 (FORMAT_V1) so that older readers keep reading them
 FORMAT = "flexhinf-controller/2"
 FORMAT_V1 = "flexhinf-controller/1"
-Kind = Literal["linear", "thm63", "hji", "hji-spec", "linear-output", "hji-output"]
+Kind = Literal["linear", "thm63", "hji", "hji-spec", "linear-output", "hji-output",
+               "hji-spec-output"]
 KINDS: tuple[str, ...] = ("linear", "thm63", "hji", "hji-spec", "linear-output",
-                          "hji-output")
+                          "hji-output", "hji-spec-output")
 OUTPUT_KINDS: tuple[str, ...] = ("linear-output", "hji-output")
-MeasurementKind = Literal["design", "modal", "state", "sensors"]
-MEASUREMENTS: tuple[str, ...] = ("design", "modal", "state", "sensors")
+MeasurementKind = Literal["design", "modal", "state", "sensors", "outputs"]
+MEASUREMENTS: tuple[str, ...] = ("design", "modal", "state", "sensors", "outputs")
 #: keys of a stored sensor table (those of ``[[sensor]]``)
 SENSOR_KEYS: tuple[str, ...] = ("name", "noise", "unit", "thickness", "location")
 
@@ -128,7 +136,8 @@ class ControllerData:
 
     Attributes
     ----------
-    kind : {"linear", "thm63", "hji", "hji-spec"}
+    kind : {"linear", "thm63", "hji", "hji-spec", "linear-output", "hji-output", \
+            "hji-spec-output"}
     description : str
         The design model and formulation, in words.
     input_names : tuple of str
@@ -145,7 +154,7 @@ class ControllerData:
         The design's attenuation level (inf: LQR / HJB).
     order : int
         Degree of the control law.
-    measurement : {"design", "modal", "state"}
+    measurement : {"design", "modal", "state", "sensors", "outputs"}
     measurement_matrix : ndarray (n_meas, 2 (design_modes + 1))
         ``"modal"`` only (else empty).
     design_modes : int
@@ -240,7 +249,8 @@ class ControllerData:
         rg = np.asarray(self.reference_gain, dtype=float).reshape(-1)
         if rg.size == 0:
             rg = np.zeros(nm)
-            rg[0] = 1.0
+            if self.measurement != "outputs":  # a spec's outputs have no reference
+                rg[0] = 1.0
         if rg.shape != (nm,) or not np.all(np.isfinite(rg)):
             raise ControllerFileError(f"reference_gain: expected {nm} finite numbers (one per "
                                       f"measurement entry), got {rg.size}")
@@ -249,6 +259,10 @@ class ControllerData:
             raise ControllerFileError(f"kind {self.kind!r} and measurement "
                                       f"{self.measurement!r}: the output-feedback kinds "
                                       f"{OUTPUT_KINDS} go with the 'sensors' measurement only")
+        if (self.kind == "hji-spec-output") != (self.measurement == "outputs"):
+            raise ControllerFileError(f"kind {self.kind!r} and measurement "
+                                      f"{self.measurement!r}: kind 'hji-spec-output' goes with "
+                                      f"the 'outputs' measurement only")
         g = float(self.gamma)
         if math.isnan(g) or g <= 0:
             raise ControllerFileError(f"gamma: must be positive (inf allowed), got {g}")
@@ -543,10 +557,13 @@ def from_measured(reg: Any, *, settings: dict | None = None) -> ControllerData:
         sensors=sensor_tables(reg.sensors))
 
 
-def from_observer(design: Any, *, settings: dict | None = None) -> ControllerData:
-    """From an observer-based controller of the arm
+def from_observer(design: Any, *, settings: dict | None = None, description: str = ""
+                  ) -> ControllerData:
+    """From an observer-based controller (Isidori & Astolfi 1992): of the arm
     (:func:`flexhinf.hji.arm_output_feedback.arm_observer_controller` /
-    ``ch5_observer_controller``; Isidori & Astolfi 1992).
+    ``ch5_observer_controller``, kind ``"hji-output"``) or of an HJI spec
+    (:func:`flexhinf.hji.output_feedback.design_observer_controller`, kind
+    ``"hji-spec-output"``, see :func:`_from_spec_observer`; ``description`` names the spec).
 
     The controller the simulator runs (:attr:`ArmObserverDesign.simulator_controller`, with
     the tip-error integrator when there is one) is stored as ``eta' = h([s, eta])``,
@@ -554,9 +571,13 @@ def from_observer(design: Any, *, settings: dict | None = None) -> ControllerDat
     x_hat, then the integrator), ``s = y_sensors - r * reference_gain``.
     """
     from ..hji.arm_output_feedback import ArmObserverDesign
+    from ..hji.output_feedback import ObserverController
 
+    if isinstance(design, ObserverController):
+        return _from_spec_observer(design, description=description, settings=settings)
     if not isinstance(design, ArmObserverDesign):
-        raise ControllerTypeError(f"design: expected an ArmObserverDesign, got "
+        raise ControllerTypeError(f"design: expected an ArmObserverDesign (arm design) or an "
+                                  f"ObserverController (HJI spec design), got "
                                   f"{type(design).__name__}")
     Fe, Fc, He, Hc = design.simulator_controller.polynomials()
     ne = Fc.shape[1]
@@ -602,3 +623,47 @@ def from_observer(design: Any, *, settings: dict | None = None) -> ControllerDat
         model_hash=model_hash(arm), residuals=res, settings=dict(settings or {}),
         units=units, eta_exponents=eta_e, eta_coefficients=Fc, reference_gain=gain,
         sensors=sensor_tables(sens))
+
+
+def _from_spec_observer(oc: Any, *, description: str = "", settings: dict | None = None
+                        ) -> ControllerData:
+    """The observer-based controller of an HJI spec (``flexhinf hji SPEC --measure``).
+
+    ``z = [y, xi]``: the measured outputs of the ``[measurement]`` table, then the observer
+    state ``xi`` (spec state order); ``xi' = F(xi, y)`` stored as the polynomial ``h(z)``
+    (``F = G = 0``), ``u = H(xi)`` as ``p(z)`` (independent of y), ``reference_gain = 0``;
+    the arrays are those of :meth:`~flexhinf.hji.output_feedback.ObserverController.
+    polynomials` with the columns reordered (y first).
+    """
+    if oc.status != "ok":
+        raise ControllerTypeError(f"design: the observer-based controller has status "
+                                  f"{oc.status!r} ({oc.message}); only a design whose coupling "
+                                  f"condition holds (status 'ok') is a controller")
+    Fe, Fc, He, Hc = oc.polynomials()
+    n = Fc.shape[1]
+    ny = Fe.shape[1] - n
+    nz = ny + n
+    eta_e = np.c_[Fe[:, n:], Fe[:, :n]]
+    u_e = np.c_[np.zeros((He.shape[0], ny), np.int64), He]
+    names = tuple(oc.measurement_names) + tuple(f"xi_{s}" for s in oc.state_names)
+    sf = oc.state_feedback
+    res = _residuals_hji(sf)
+    flt = oc.filter
+    res["filter_residual"] = {
+        "degrees": [int(d) for d in flt.residual_degrees],
+        "relative": [float(v) for v in flt.residual_relative],
+        "identity_residual": float(flt.identity_residual)}
+    res.update(observer_status=str(oc.status), coupling_ratio=float(oc.coupling.ratio),
+               message=str(oc.message))
+    desc = (f"observer-based nonlinear H-infinity controller (Isidori & Astolfi 1992) of "
+            f"order {oc.order} of the HJI spec {description or '(unnamed)'}; {sf.convention}")
+    return ControllerData(
+        kind="hji-spec-output", description=desc, input_names=names,
+        control_names=tuple(oc.control_names), n_meas=ny, n_states=n, F=np.zeros((n, n)),
+        G=np.zeros((n, ny)), u_exponents=u_e, u_coefficients=Hc,
+        v_exponents=np.zeros((0, nz), np.int64), v_coefficients=np.zeros((0, 1)),
+        gamma=float(oc.gamma), order=int(oc.order), measurement="outputs",
+        measurement_matrix=np.zeros((0, 0)), design_modes=0, design_friction=False,
+        model_hash=hashlib.sha256(desc.encode()).hexdigest()[:16], residuals=res,
+        settings=dict(settings or {}), units={"y, xi, u": "as in the spec"},
+        eta_exponents=eta_e, eta_coefficients=Fc, reference_gain=np.zeros(ny))

@@ -93,7 +93,7 @@ def sim_controller(ctrl: ControllerData, arm: ArmModel) -> ControllerForm:
         The arm has fewer modes than the design model, or the controller has several
         controls / is an HJI spec solution (no arm measurement).
     """
-    if ctrl.measurement == "state":
+    if ctrl.measurement in ("state", "outputs"):
         raise SimulationSetupError("an HJI spec solution has no arm measurement; simulate it "
                                    "with the spec's own model")
     if len(ctrl.control_names) != 1:
