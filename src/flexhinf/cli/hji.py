@@ -57,7 +57,16 @@ def register(sub: argparse._SubParsersAction) -> None:
                         "MATLAB code uses; default monomial); needs --output")
     p.add_argument("--export-c", metavar="DIR", default=None,
                    help="also write C99 code (flexhinf_u, flexhinf_V; x in the spec's state "
-                        "order, u in the order of its controls) into DIR")
+                        "order, u in the order of its controls) into DIR; with --measure the "
+                        "observer-based controller, with init / step(y, r, dt)")
+    p.add_argument("--export-m", metavar="DIR", default=None,
+                   help="also write MATLAB / Octave function files (with --measure: "
+                        "PREFIX_init.m, PREFIX_step.m) into DIR")
+    p.add_argument("--export-py", metavar="DIR", default=None,
+                   help="also write plain Python (with --measure: Controller().step) into DIR")
+    p.add_argument("--prefix", default=None, metavar="NAME",
+                   help="name prefix of the generated functions (default flexhinf); needs an "
+                        "--export-* option")
     p.add_argument("--measure", nargs="?", const="", default=None, metavar="MEAS.toml",
                    help="design the observer-based measurement-feedback controller (Isidori "
                         "& Astolfi 1992) for the measured outputs y = h2(x) + k21 w of the "
@@ -135,6 +144,38 @@ def _poly_text(pm: PolyMap, names: Sequence[str], label: Sequence[str],
     return lines
 
 
+#: the code-export options (those of ``flexhinf design``) -> language of the generator
+EXPORT_OPTIONS = {"export_c": "c", "export_m": "matlab", "export_py": "python"}
+
+
+def _check_exports(args: argparse.Namespace) -> None:
+    """The --export-* folders and --prefix, checked before anything is solved.
+
+    Raises
+    ------
+    OutputPathError
+        An export folder exists as a file.
+    ArgumentError, ExportError
+        --prefix without an --export-* option, or a prefix that is not a valid name in a
+        requested language (C identifier; MATLAB: letter first; Python: not a keyword).
+    """
+    wanted = [k for k in EXPORT_OPTIONS if getattr(args, k, None)]
+    if args.prefix is not None and not wanted:
+        raise ArgumentError(f"--prefix {args.prefix}: names the generated functions of "
+                            f"--export-c / --export-m / --export-py; without one of them "
+                            f"nothing is generated")
+    for k in wanted:
+        d = Path(getattr(args, k))
+        if d.exists() and not d.is_dir():
+            raise OutputPathError(f"--{k.replace('_', '-')} {d}: exists and is not a folder")
+    if wanted:
+        from ..export.codegen import check_prefix
+
+        args.prefix = args.prefix if args.prefix is not None else "flexhinf"
+        for k in wanted:
+            check_prefix(args.prefix, EXPORT_OPTIONS[k])
+
+
 def run(args: argparse.Namespace) -> int:
     """Execute ``flexhinf hji``."""
     import numpy as np
@@ -156,8 +197,7 @@ def run(args: argparse.Namespace) -> int:
         from ..hji.solution_files import check_output_path
 
         check_output_path(args.output)  # before the solve, not after it
-    if args.export_c and Path(args.export_c).exists() and not Path(args.export_c).is_dir():
-        raise OutputPathError(f"--export-c {args.export_c}: exists and is not a folder")
+    _check_exports(args)  # before the solve, not after it
     spec = read_spec(args.spec, variables=_parse_vars(args.var),
                      convention=args.spec_convention)
     problem = spec.problem
@@ -171,10 +211,11 @@ def run(args: argparse.Namespace) -> int:
     res = solve_hji(problem, gamma=args.gamma, order=args.order, force=args.force)
     cm, dm, vm = res.control_map(), res.disturbance_map(), res.value_map()
     scale = spec.value_scale
-    if args.export_c:
-        from ..export import export_c, from_hji_result
-        export_c(from_hji_result(res, description=problem.description or args.spec),
-                 args.export_c)
+    if any(getattr(args, k, None) for k in EXPORT_OPTIONS):
+        from ..export import from_hji_result
+        from .design import export_all
+
+        export_all(from_hji_result(res, description=problem.description or args.spec), args)
     if args.output:
         from ..hji.solution_files import write_solution
 

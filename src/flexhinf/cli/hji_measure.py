@@ -24,15 +24,10 @@ def run_measured(args: argparse.Namespace, spec: LoadedSpec, X: NDArray[np.float
     from ..hji.output_feedback_files import write_observer_controller
     from ..hji.spec import read_measurement
     from ..series import PolyMap
-    from .hji import _poly_text
+    from .hji import EXPORT_OPTIONS, _poly_text
 
     problem = spec.problem
-    if args.export_c:
-        raise ArgumentError("--export-c: C export of observer-based controllers is not "
-                            "available; use --output FILE for the coefficients")
-    if args.output and args.convention not in (None, "monomial"):
-        raise ArgumentError(f"--convention {args.convention}: observer-based controllers are "
-                            f"written in the monomial convention only")
+    exports = [k for k in EXPORT_OPTIONS if getattr(args, k, None)]
     if not math.isfinite(args.gamma):
         raise ArgumentError("--measure needs a finite --gamma (the measurement-feedback "
                             "design is an H-infinity design)")
@@ -43,8 +38,21 @@ def run_measured(args: argparse.Namespace, spec: LoadedSpec, X: NDArray[np.float
                                     allow_coupling_failure=args.allow_coupling_failure,
                                     force=args.force)
     desc = problem.description or args.spec
+    if exports and oc.status != "ok":
+        opts = ", ".join("--" + k.replace("_", "-") for k in exports)
+        raise ArgumentError(f"{opts}: the coupling condition fails (status {oc.status!r}: "
+                            f"{oc.message}); no code is written for a controller that is not "
+                            f"one -- raise --gamma, or drop {opts} to study the series")
     if args.output:
-        write_observer_controller(args.output, oc, description=desc)
+        write_observer_controller(args.output, oc, description=desc,
+                                  convention=args.convention or "monomial",
+                                  value_scale=spec.value_scale)
+    code: dict[str, list[str]] = {}
+    if exports:
+        from ..export import from_observer
+        from .design import export_all
+
+        code = export_all(from_observer(oc, description=desc), args)
     sf = oc.state_feedback
     cm = sf.control_map()
     if args.format == "json":
@@ -58,8 +66,9 @@ def run_measured(args: argparse.Namespace, spec: LoadedSpec, X: NDArray[np.float
                         "gain": int(np.count_nonzero(oc.gain.to_monomials()[1]))}
         out["timings"] = sf.timings
         out["notes"] = spec.notes
-        out["output"] = None if not args.output else {"file": str(args.output),
-                                                      "convention": "monomial"}
+        out["output"] = None if not args.output else {
+            "file": str(args.output), "convention": args.convention or "monomial"}
+        out["exported"] = code
         if X is not None:
             out["eval"] = {"points": X, "value": sf.value_map().batch(X)[:, 0],
                            "control": cm.batch(X)}
@@ -83,6 +92,8 @@ def run_measured(args: argparse.Namespace, spec: LoadedSpec, X: NDArray[np.float
     print(f"  output-injection identity Q_x G = 2 gamma^2 h2' residual: "
           f"{oc.filter.identity_residual:.1e}")
     print(f"  status: {oc.status} ({oc.message})")
+    for files in code.values():
+        print(f"  code: {', '.join(files)}")
     Fm, Hm = oc.controller_maps()
     xi = tuple(f"xi_{s}" for s in oc.state_names)
     for line in _poly_text(Hm, xi, [f"{u}" for u in oc.control_names], args.max_terms):
