@@ -107,6 +107,29 @@ def export_all(ctrl: Any, args: argparse.Namespace) -> dict[str, list[str]]:
     return out
 
 
+#: the code-export options -> language of the generator (its identifier rules)
+EXPORT_LANGUAGES = {"export_c": "c", "export_m": "matlab", "export_py": "python"}
+
+
+def check_exports(args: argparse.Namespace) -> None:
+    """--export-* folders and --prefix, checked before the design (nothing is written when
+    one is wrong).
+
+    Raises
+    ------
+    ExportError
+        An export folder exists as a file, or --prefix is not a valid name in a requested
+        language (C identifier; MATLAB: letter first; Python: not a keyword).
+    """
+    from ..export.codegen import check_export_dir, check_prefix
+
+    for opt, lang in EXPORT_LANGUAGES.items():
+        d = getattr(args, opt, None)
+        if d:
+            check_export_dir(d, "--" + opt.replace("_", "-"))
+            check_prefix(args.prefix, lang)
+
+
 def run(args: argparse.Namespace) -> int:
     """Execute ``flexhinf design``."""
     from ..export import save_controller
@@ -115,6 +138,7 @@ def run(args: argparse.Namespace) -> int:
     if not args.out.lower().endswith(SUFFIXES):
         raise ArgumentError(f"--out: the controller file must end in one of {SUFFIXES}, got "
                             f"{args.out!r}")
+    check_exports(args)
     params = resolve_params(args)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", SeriesValidityWarning)
