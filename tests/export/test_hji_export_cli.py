@@ -52,3 +52,26 @@ def test_hji_export_c_orders(tmp_path):
     np.testing.assert_allclose(u, K @ x, rtol=1e-5)
     h = (out / "flexhinf.h").read_text()
     assert "0: x1, 1: x2" in h and "Controls u (2): b, a." in h
+
+
+def test_hji_export_m_and_py(tmp_path):
+    """--export-m / --export-py / --prefix of the state-feedback path: the generated Python
+    against the series' own evaluation; the MATLAB files are those of export_matlab (run in
+    Octave by tests/export/test_codegen.py)."""
+    import importlib.util
+
+    spec = tmp_path / "s.toml"
+    spec.write_text(SPEC)
+    out = tmp_path / "code"
+    assert main(["hji", str(spec), "--order", "3", "--export-m", str(out), "--export-py",
+                 str(out), "--prefix", "sf"]) == 0
+    assert sorted(p.name for p in out.iterdir()) == ["sf.py", "sf_V.m", "sf_u.m"]
+    mspec = importlib.util.spec_from_file_location("sf_generated", out / "sf.py")
+    mod = importlib.util.module_from_spec(mspec)
+    mspec.loader.exec_module(mod)
+    X = np.random.default_rng(3).uniform(-0.5, 0.5, (10, 2))
+    res = solve_hji(load_spec(spec), gamma=float("inf"), order=3)
+    np.testing.assert_allclose([mod.u(list(x)) for x in X], res.control_map().batch(X),
+                               rtol=1e-12)
+    np.testing.assert_allclose([mod.V(list(x)) for x in X], res.value_map().batch(X)[:, 0],
+                               rtol=1e-12)

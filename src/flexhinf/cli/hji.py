@@ -54,7 +54,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--convention", choices=("monomial", "kronecker"), default=None,
                    help="--output: 'monomial' (exponents + coefficients) or 'kronecker' "
                         "(v2, v3, ... rows over x^(kron k); u1, u2, ... (m, n^k)), as PPR-style "
-                        "MATLAB code uses; default monomial); needs --output")
+                        "MATLAB code uses; with --measure also drift1.., gain0.. (over "
+                        "kron(y, xi^(k))) and q2..; default monomial); needs --output")
     p.add_argument("--export-c", metavar="DIR", default=None,
                    help="also write C99 code (flexhinf_u, flexhinf_V; x in the spec's state "
                         "order, u in the order of its controls) into DIR; with --measure the "
