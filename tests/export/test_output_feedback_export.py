@@ -206,10 +206,20 @@ def test_generated_c_and_python_match_the_library(designs, which, dt, tmp_path):
     assert substeps(dt, max_substep(c)) >= 1
 
 
+#: samples per Octave run (see octave_steps)
+OCTAVE_SAMPLES = {("linear", 1e-3): 200, ("linear", 4e-3): 200, ("hji", 1e-3): 40,
+                  ("hji", 4e-3): 20}
+
+
 @pytest.fixture(scope="module")
 def octave_steps(designs, tmp_path_factory):
-    """Generated MATLAB init / step of both designs run in Octave (one process), 200
-    samples at dt = 1 ms and 4 ms each: {(which, dt): (u_octave, u_library, u_python)}."""
+    """Generated MATLAB init / step of both designs run in Octave (one process) at
+    dt = 1 ms and 4 ms: {(which, dt): (u_octave, u_library, u_python)}.
+
+    Octave interprets the order-3 observer's field (850 straight-line statements) at about
+    10 ms per call (4 calls per RK4 substep): that design runs 40 samples at 1 ms and 20 at
+    4 ms (3 substeps each), the linear one 200 at both (about 5 s of Octave in all); the
+    reference steps to 0.5 a third of the way through each run."""
     from tests.export._octave import octave_executable, run_octave
 
     exe = octave_executable()
@@ -223,11 +233,13 @@ def octave_steps(designs, tmp_path_factory):
         spec = importlib.util.spec_from_file_location(f"{which}_of_generated", py)
         mod = importlib.util.module_from_spec(spec)
         spec.loader.exec_module(mod)
-        Y, R = _measured_sequence(c.n_meas, N=200)
-        np.savetxt(d / f"{which}_in.txt", np.c_[R, Y], fmt="%.17g")
+        Y0, _ = _measured_sequence(c.n_meas, N=200)
         for dt in (1e-3, 4e-3):
+            N = OCTAVE_SAMPLES[(which, dt)]
+            Y, R = Y0[:N], np.where(np.arange(N) >= N // 3, 0.5, 0.0)
             tag = f"{which}_{int(dt * 1e3)}"
-            script += [f"D = load('-ascii', '{which}_in.txt'); st = {which}_of_init();",
+            np.savetxt(d / f"{tag}_in.txt", np.c_[R, Y], fmt="%.17g")
+            script += [f"D = load('-ascii', '{tag}_in.txt'); st = {which}_of_init();",
                        f"fid = fopen('{tag}_out.txt', 'w');",
                        "for k = 1:rows(D)",
                        f"  [u, st] = {which}_of_step(st, D(k, 2:end), D(k, 1), {dt!r});",
@@ -253,7 +265,7 @@ def test_generated_matlab_step_in_octave(octave_steps, which, dt):
     res, _ = octave_steps
     uo, ref, up = res[(which, dt)]
     scale = np.max(np.abs(ref))
-    assert scale > 1e-3 and uo.shape == ref.shape == (200,)
+    assert scale > 1e-3 and uo.shape == ref.shape == (OCTAVE_SAMPLES[(which, dt)],)
     np.testing.assert_allclose(uo, ref, rtol=0, atol=1e-12 * scale)
     np.testing.assert_allclose(uo, up, rtol=0, atol=1e-12 * scale)
 
