@@ -632,8 +632,14 @@ def _from_spec_observer(oc: Any, *, description: str = "", settings: dict | None
     ``z = [y, xi]``: the measured outputs of the ``[measurement]`` table, then the observer
     state ``xi`` (spec state order); ``xi' = F(xi, y)`` stored as the polynomial ``h(z)``
     (``F = G = 0``), ``u = H(xi)`` as ``p(z)`` (independent of y), ``reference_gain = 0``;
-    the arrays are those of :meth:`~flexhinf.hji.output_feedback.ObserverController.
-    polynomials` with the columns reordered (y first).
+    the arrays are those of
+    :meth:`~flexhinf.hji.output_feedback.ObserverController.polynomials` with the columns
+    reordered (y first).
+
+    Raises
+    ------
+    ControllerTypeError
+        The design's status is not ``"ok"`` (its coupling condition fails).
     """
     if oc.status != "ok":
         raise ControllerTypeError(f"design: the observer-based controller has status "
