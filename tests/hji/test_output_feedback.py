@@ -233,11 +233,15 @@ def test_noise_driving_the_state_and_rank_deficient_k21():
                                    gamma=GAMMA, order=2)
 
 
-def test_non_affine_plant_is_refused():
+def test_non_affine_plant_is_refused_by_the_affine_filter_form():
     prob = from_sympy([x], [u], [w, v], [x + sp.sin(u) + w], [x])
     meas = measurement_from_sympy([x], [w, v], [x], [[0, 1]])
-    with pytest.raises(SynthesisAssumptionError, match="affine"):
-        design_observer_controller(prob, meas, gamma=GAMMA, order=3)
+    with pytest.raises(SynthesisAssumptionError, match="affine in \\(u, w\\).*degree 3"):
+        design_observer_controller(prob, meas, gamma=GAMMA, order=3, filter_form="affine")
+    with pytest.raises(ArgumentError, match="filter_form: must be one of auto, affine"):
+        design_observer_controller(prob, meas, gamma=GAMMA, order=3, filter_form="kang")
+    # the default (auto) takes the general form (tests/hji/test_output_feedback_nonaffine.py)
+    assert design_observer_controller(prob, meas, gamma=GAMMA, order=3).filter.form == "general"
 
 
 def test_scalar_controller_vector_field_matches_closed_form():

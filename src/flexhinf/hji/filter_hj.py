@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Literal
 
 import numpy as np
 from numpy.typing import NDArray
@@ -29,6 +30,8 @@ from ..series.monomials import count
 from ..series.series import block_contract, block_gradient
 from .lie import LieSolver
 from .problem import quadratic_block
+
+FilterForm = Literal["affine", "general"]
 
 
 @dataclass(frozen=True)
@@ -50,6 +53,9 @@ class FilterSeries:
         min |sum beta_i lambda_i(A_q)| over degrees 3 .. order + 1.
     imag_residue : float
         Largest imaginary residue of the complex Schur solves (round-off diagnostic).
+    form : {"affine", "general"}
+        Which equation was solved: H2 of the affine plant (this module) or the general
+        equation ``K = 0`` for ``U = V + Q`` (:mod:`flexhinf.hji.filter_general`).
     """
 
     value: Series
@@ -60,6 +66,7 @@ class FilterSeries:
     identity_residual: float
     resonance_margin: float
     imag_residue: float
+    form: FilterForm = "affine"
 
 
 class _Blocks:
@@ -173,7 +180,25 @@ def solve_filter_series(*, n: int, order: int, gamma: float, F2: Series, g1: Ser
         sz = float(np.max(np.abs(Hd), initial=0.0))
         sizes.append(sz)
         rels.append(sz / sc if sc > 0 else (0.0 if sz == 0 else math.inf))
-    # output injection: Q_x G = 2 gamma^2 h2' degree by degree (Euler's formula)
+    gain, idres = injection_gain(n=n, order=k, gamma=gamma, p=H.p, h2=h2, PQ=PQ)
+    return FilterSeries(value=value, gain=gain, residual_degrees=degs,
+                        residual_size=np.array(sizes), residual_relative=np.array(rels),
+                        identity_residual=idres, resonance_margin=margin,
+                        imag_residue=imag_max, form="affine")
+
+
+def injection_gain(*, n: int, order: int, gamma: float, p: list[NDArray[np.float64] | None],
+                   h2: Series, PQ: NDArray[np.float64]) -> tuple[Series, float]:
+    """G~ (degrees 0 .. order - 1) from ``Q_x G~ = 2 gamma^2 h2~'``, degree by degree.
+
+    ``p[a]`` is the degree-a block ``(N_a, n)`` of ``Q_x'`` (``p[1] = 2 P_Q x``).  At degree
+    d + 1 the identity reads ``x' P_Q G~_d = s`` (per column), with ``s`` the degree-(d + 1)
+    block of ``gamma^2 h2~ - p' G~ / 2`` over the G~ blocks already known; by Euler's formula
+    for homogeneous polynomials (``x . grad s = (d + 1) s``) one solution is
+    ``G~_d = P_Q^-1 grad s / (d + 1)``, the choice used throughout.  Returns G~ and
+    the relative residual of the identity over degrees 1 .. order.
+    """
+    k = order
     ny = h2.shape[0]
     PQinv = np.linalg.inv(PQ)
     g2 = gamma**2
@@ -184,7 +209,7 @@ def solve_filter_series(*, n: int, order: int, gamma: float, F2: Series, g1: Ser
         out = np.zeros((count(n, d), ny))
         for e, Ge in enumerate(Gb):
             a = d - e
-            pa = H.p[a] if 1 <= a < len(H.p) else None
+            pa = p[a] if 1 <= a < len(p) else None
             if pa is not None:
                 block_contract(n, pa, a, Ge, e, "i,ij->j", out=out)
         return out
@@ -199,10 +224,7 @@ def solve_filter_series(*, n: int, order: int, gamma: float, F2: Series, g1: Ser
         hd = 2 * g2 * _block(h2, d, ny, n)
         ref = max(ref, float(np.max(np.abs(hd), initial=0.0)))
         idres = max(idres, float(np.max(np.abs(pG(d) - hd), initial=0.0)))
-    return FilterSeries(value=value, gain=gain, residual_degrees=degs,
-                        residual_size=np.array(sizes), residual_relative=np.array(rels),
-                        identity_residual=idres / max(ref, 1e-300), resonance_margin=margin,
-                        imag_residue=imag_max)
+    return gain, idres / max(ref, 1e-300)
 
 
 def _block(s: Series, d: int, ny: int, n: int) -> NDArray[np.float64]:

@@ -38,13 +38,21 @@ from ..exceptions import (
 from ..series import PolyMap, Series
 from ..series.series import block_contract
 from . import _riccati
-from .filter_hj import FilterSeries, solve_filter_series
+from .filter_general import (
+    noise_direction_residual,
+    nonaffine_size,
+    restrict_to_disturbance,
+    solve_general_filter_series,
+)
+from .filter_hj import FilterForm, FilterSeries, solve_filter_series
 from .measurement import Measurement
 from .problem import HJIProblem
 from .solver import HJIResult, as_problem, compose_dynamics, solve_hji
 
 Status = Literal["ok", "inaccurate", "coupling_failed"]
 STATUSES: tuple[str, ...] = ("ok", "inaccurate", "coupling_failed")
+FilterChoice = Literal["auto", "affine", "general"]
+FILTER_FORMS: tuple[str, ...] = ("auto", "affine", "general")
 
 
 @dataclass(frozen=True)
@@ -191,6 +199,7 @@ class ObserverController:
                 "lowest_degree": int(fr.residual_degrees[nzf[0]]) if nzf.size else None,
                 "expected_lowest_degree": int(fr.residual_degrees[-1])},
             "injection_identity_residual": fr.identity_residual,
+            "filter_form": fr.form,
             "coupling": self.coupling.to_dict(),
             "resonance_margin": {"state_feedback": sf.resonance_margin,
                                  "filter": fr.resonance_margin},
@@ -199,18 +208,18 @@ class ObserverController:
 
 
 # ------------------------------------------------------------------------ design
-def _affine_fields(problem: HJIProblem, D: int) -> tuple[Series, Series]:
-    """(f(x), [g2~ g1~](x)) from the input-split dynamics; raise if not affine."""
-    C = problem.split(D)
-    ref = max([float(np.max(c.norms(), initial=0.0)) for c in C[:2]] + [1.0])
-    for b in range(2, len(C)):
-        top = float(np.max(C[b].norms(), initial=0.0))
-        if top > 1e-13 * ref:
-            raise SynthesisAssumptionError(
-                f"the observer-based controller (Isidori-Astolfi) needs dynamics affine in "
-                f"(u, w): f has terms of degree {b} in the inputs (size {top:.3g}); the "
-                f"non-affine filter equation is not implemented (see "
-                f"docs/nonlinear-output-feedback.md)")
+def _affine_fields(problem: HJIProblem, C: list[Series], D: int) -> tuple[Series, Series]:
+    """(f(x), [g2~ g1~](x)) from the input-split dynamics ``C`` (degree D); raise if not
+    affine."""
+    top = nonaffine_size(C)
+    if top > 1e-13:
+        b = next(b for b in range(2, len(C))
+                 if float(np.max(C[b].norms(), initial=0.0)) > 0.0)
+        raise SynthesisAssumptionError(
+            f"filter_form='affine': the affine filter equation (Isidori-Astolfi) needs "
+            f"dynamics affine in (u, w), but f has terms of degree {b} in the inputs "
+            f"(relative size {top:.3g}); use filter_form='general' or 'auto' (the Isidori-Kang "
+            f"form, docs/nonlinear-output-feedback.md section 2a)")
     f0 = C[0].reshape((problem.n,))
     g = C[1] if len(C) > 1 else Series.zeros(problem.n, D - 1, (problem.n, problem.nc))
     return f0, g
@@ -262,18 +271,21 @@ def _gamma_opt_hint(F, G, K, J, C2, D21) -> float:
 def design_observer_controller(problem: HJIProblem | str | Mapping, measurement: Measurement,
                                *, gamma: float, order: int, allow_coupling_failure: bool = False,
                                residual_rtol: float = 1e-8, force: bool = False,
-                               resonance_rtol: float = 1e-9) -> ObserverController:
+                               resonance_rtol: float = 1e-9,
+                               filter_form: FilterChoice = "auto") -> ObserverController:
     """Observer-based nonlinear H-infinity controller (Isidori & Astolfi 1992) to ``order``.
 
     Parameters
     ----------
     problem
-        The state-feedback problem (x' = f(x) + g1 w + g2 u, z = [h1; u]); any input accepted
-        by :func:`~flexhinf.hji.solve_hji`.  Must be affine in (u, w).
+        The state-feedback problem (x' = f(x, u, w), z = [h1; u]); any input accepted by
+        :func:`~flexhinf.hji.solve_hji`.  f need not be affine in (u, w) (Isidori & Kang
+        1995; ``filter_form``).
     measurement
         ``y = h2(x) + k21 w`` (:mod:`flexhinf.hji.measurement`).  ``k21`` must have full row
-        rank and ``g1(x) k21' = 0`` (noise does not drive the state), the standard
-        assumption of the central controller.
+        rank and the noise must not drive the state: ``g1(x) k21' = 0`` for an affine plant,
+        ``(d f / d w)(x, u, w) k21' = 0`` in general (the standard assumption of the central
+        controller).
     gamma
         Finite attenuation level > 0.
     order
@@ -282,6 +294,13 @@ def design_observer_controller(problem: HJIProblem | str | Mapping, measurement:
     allow_coupling_failure
         Return the series with ``status = "coupling_failed"`` instead of raising
         :class:`CouplingConditionError` when ``rho(XY) >= gamma^2`` (needs Y invertible).
+    filter_form : {"auto", "affine", "general"}
+        The filter equation: ``"affine"`` is H2 of Isidori & Astolfi (1992), for plants
+        affine in (u, w) (:mod:`flexhinf.hji.filter_hj`); ``"general"`` is the equation for
+        ``U = V + Q`` that holds for any f (Isidori & Kang 1995;
+        :mod:`flexhinf.hji.filter_general`), which reduces to H2 for an affine plant;
+        ``"auto"`` (default) takes ``"affine"`` when f is affine in (u, w), else
+        ``"general"``.
 
     Returns
     -------
@@ -295,8 +314,10 @@ def design_observer_controller(problem: HJIProblem | str | Mapping, measurement:
     ArgumentError
         gamma infinite / missing, or the problem has no disturbance.
     SynthesisAssumptionError
-        Not affine in (u, w); k21 rank-deficient; noise also driving the state
-        (g1 k21' != 0); Y singular (the disturbance misses a state direction).
+        ``filter_form="affine"`` for a plant not affine in (u, w); k21 rank-deficient; noise
+        also driving the state (``g1 k21' != 0``, or in general ``f_w k21' != 0``, a noise
+        component entering f nonlinearly included); Y singular (the disturbance misses a
+        state direction).
     NotDetectableError
         (C2, A) not detectable (an unobservable unstable mode of the measurement).
     InfeasibleGammaError, CouplingConditionError
@@ -304,6 +325,9 @@ def design_observer_controller(problem: HJIProblem | str | Mapping, measurement:
         the output-feedback gamma_opt of the linearisation).
     """
     problem = as_problem(problem)
+    if filter_form not in FILTER_FORMS:
+        raise ArgumentError(f"filter_form: must be one of {', '.join(FILTER_FORMS)}, got "
+                            f"{filter_form!r}")
     if not isinstance(measurement, Measurement):
         raise ArgumentError(f"measurement: expected a flexhinf.hji.measurement.Measurement, "
                             f"got {type(measurement).__name__}")
@@ -345,15 +369,27 @@ def design_observer_controller(problem: HJIProblem | str | Mapping, measurement:
             f"its own noise); singular values {np.sqrt(np.clip(ev, 0, None))}")
     T = (U / np.sqrt(ev)) @ U.T  # (k21 k21')^-1/2
     k21s = T @ k21t
-    f0, gfield = _affine_fields(problem, k + 1)
-    g1 = gfield[:, m:]
-    cross = g1.truncate(k).contract(Series.constant(k21s, n, k), "ij,kj->ik")
-    cn = float(np.max(cross.norms(), initial=0.0))
-    if cn > 1e-10 * max(1.0, float(np.max(g1.norms(), initial=0.0))):
+    C = problem.split(k + 1)
+    affine = nonaffine_size(C) <= 1e-13
+    form: FilterForm = ("affine" if (filter_form == "affine" or (filter_form == "auto"
+                                                                 and affine)) else "general")
+    if form == "affine":
+        f0, gfield = _affine_fields(problem, C, k + 1)
+        g1 = gfield[:, m:]
+        cross = g1.truncate(k).contract(Series.constant(k21s, n, k), "ij,kj->ik")
+        cn = float(np.max(cross.norms(), initial=0.0))
+        cref = max(1.0, float(np.max(g1.norms(), initial=0.0)))
+    else:
+        # noise directions in c = (u~, w~): (0; k21~'), orthonormal columns
+        dirs = np.vstack([np.zeros((m, ny)), k21s.T])
+        cn = noise_direction_residual(C, dirs)
+        cref = max([1.0] + [float(np.max(c.norms(), initial=0.0)) for c in C[1:]])
+    if cn > 1e-10 * cref:
         raise SynthesisAssumptionError(
-            f"measurement: the noise channels must not drive the state (g1(x) k21' = 0, the "
-            f"standard assumption of the central controller); |g1 k21'| = {cn:.3g}. Give the "
-            f"measurement noise its own disturbance components")
+            f"measurement: the noise channels must not drive the state (g1(x) k21' = 0, in "
+            f"general (d f / d w)(x, u, w) k21' = 0 for every x, u, w: the standard "
+            f"assumption of the central controller); |f_w k21'| = {cn:.3g}. Give the "
+            f"measurement noise its own disturbance components, which f does not depend on")
 
     # --------------------------------------------------------- linear level
     F, G, Kd, Qm = problem.linearization()
@@ -428,10 +464,19 @@ def design_observer_controller(problem: HJIProblem | str | Mapping, measurement:
     Tw_inv = np.linalg.inv(problem.disturbance_map)
     ut = sf.control.map_components(Tu_inv)  # u~*(x), degree <= k
     wt = sf.disturbance.map_components(Tw_inv)  # w~*(x)
-    F2 = f0.with_order(k + 1) + _matvec_columns(g1, wt, k + 1)
-    qf = ut.with_order(k + 2).dot(ut.with_order(k + 2)) - h2s.dot(h2s).scale(g2)
-    fil = solve_filter_series(n=n, order=k, gamma=g, F2=F2, g1=g1.truncate(k), qf=qf,
-                              h2=h2s.truncate(k), PQ=PQ, Aq=Aq, resonance_rtol=resonance_rtol)
+    if form == "affine":
+        F2 = f0.with_order(k + 1) + _matvec_columns(g1, wt, k + 1)
+        qf = ut.with_order(k + 2).dot(ut.with_order(k + 2)) - h2s.dot(h2s).scale(g2)
+        fil = solve_filter_series(n=n, order=k, gamma=g, F2=F2, g1=g1.truncate(k), qf=qf,
+                                  h2=h2s.truncate(k), PQ=PQ, Aq=Aq,
+                                  resonance_rtol=resonance_rtol)
+    else:
+        h2k = h2s.with_order(k + 2)
+        qK = problem.cost(k + 2).with_order(k + 2) - h2k.dot(h2k).scale(g2)
+        fil = solve_general_filter_series(
+            n=n, r=r, order=k, gamma=g, Cw=restrict_to_disturbance(C, m, r), qK=qK,
+            h2=h2s.truncate(k), value=sf.value, U2=X + PQ, PQ=PQ, Aq=Aq,
+            resonance_rtol=resonance_rtol)
     gain = fil.gain.contract(Series.constant(T, n, fil.gain.order), "ij,jk->ik")
 
     # controller drift: f(xi, u*, w*) - G (h2 + k21 w*), degree <= k
@@ -441,7 +486,8 @@ def design_observer_controller(problem: HJIProblem | str | Mapping, measurement:
 
     # ---------------------------------------------------------------- status
     status: Status = "ok"
-    msgs = [f"order {k} observer-based controller at gamma = {g:.6g}"]
+    msgs = [f"order {k} observer-based controller at gamma = {g:.6g} ({form} filter "
+            f"equation)"]
     low_f = np.nonzero(fil.residual_relative[:-1] > residual_rtol)[0]
     if sf.status != "ok" or low_f.size or fil.identity_residual > 1e-8:
         status = "inaccurate"
