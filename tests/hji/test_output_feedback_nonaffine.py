@@ -1,0 +1,181 @@
+"""The observer-based controller for plants not affine in (u, w) (Isidori & Kang 1995; the
+general filter equation of :mod:`flexhinf.hji.filter_general`).
+
+Reference values, all independent of the series code:
+
+* the reduction: an affine plant through the general filter equation must give the affine
+  (Isidori-Astolfi) result of :mod:`flexhinf.hji.filter_hj` to rounding (the two equations
+  are algebraically equal once the state-feedback HJI holds, docs section 2a);
+* a scalar plant non-affine in u and w, ``x' = x + x^2/2 + (1 + x/2) sin w + w^2/2 + u +
+  u^2/4``: at each x the two HJ equations and their stationarity conditions are a small
+  algebraic system in (V_x, u*, w*) and (U_x, w^), solved by ``mpmath.findroot`` at 40 digits
+  on the branch through the linearisation; Taylor coefficients by ``mpmath.taylor``.  No
+  series arithmetic and no recursion is involved;
+* the linear level: the DGKF central controller of the linearised plant
+  (:func:`flexhinf.linear.hinf_output_feedback`, itself checked against SLICOT SB10AD).
+"""
+
+import mpmath as mp
+import numpy as np
+import pytest
+import sympy as sp
+
+from flexhinf.exceptions import SynthesisAssumptionError
+from flexhinf.hji.measurement import measurement_from_sympy
+from flexhinf.hji.output_feedback import design_observer_controller
+from flexhinf.hji.spec import from_sympy
+from flexhinf.linear.output_feedback import hinf_output_feedback
+from flexhinf.series import Series
+
+x, u, w, v = sp.symbols("x u w v", real=True)
+x1, x2 = sp.symbols("x1 x2", real=True)
+GAMMA = 3.0
+
+
+def _coef(s: Series, d: int) -> float:
+    return float(np.ravel(s.block(d))[0]) if d <= s.order and s.blocks[d] is not None else 0.0
+
+
+# ------------------------------------------------------------------ reduction (affine)
+def _affine_two_state():
+    f = [x2 + x1**2 / 2 + (1 + x2 / 3) * w,
+         -x1 + x1 * x2 / 4 + (1 + x1**2 / 2) * u + 0.5 * w]
+    prob = from_sympy([x1, x2], [u], [w, v], f, [x1, x2])
+    meas = measurement_from_sympy([x1, x2], [w, v], [x1 + x2**2 / 3], [[0, 1]])
+    return prob, meas
+
+
+@pytest.mark.parametrize("order", [1, 3, 5])
+def test_affine_plant_through_the_general_form_gives_the_affine_result(order):
+    prob, meas = _affine_two_state()
+    a = design_observer_controller(prob, meas, gamma=GAMMA, order=order, filter_form="affine")
+    b = design_observer_controller(prob, meas, gamma=GAMMA, order=order, filter_form="general")
+    assert (a.filter.form, b.filter.form) == ("affine", "general")
+    assert a.status == b.status == "ok"
+    for s_a, s_b in ((a.filter.value, b.filter.value), (a.gain, b.gain), (a.drift, b.drift)):
+        ref = max(float(np.max(s_a.norms())), 1.0)
+        assert float(np.max((s_a - s_b).norms())) <= 1e-12 * ref
+    # both residuals vanish through degree k + 1
+    assert np.all(b.filter.residual_relative[:-1] < 1e-12)
+    # auto takes the affine form here
+    assert design_observer_controller(prob, meas, gamma=GAMMA, order=1).filter.form == "affine"
+
+
+# -------------------------------------------------------------- scalar non-affine plant
+def _f_sym(X, U, W):
+    return X + X**2 / 2 + (1 + X / 2) * sp.sin(W) + W**2 / 2 + U + U**2 / 4
+
+
+def _scalar():
+    prob = from_sympy([x], [u], [w, v], [_f_sym(x, u, w)], [x])
+    meas = measurement_from_sympy([x], [w, v], [x + x**2 / 3], [[0, 1]])
+    return prob, meas
+
+
+def _mf(X, U, W):
+    return X + X**2 / 2 + (1 + X / 2) * mp.sin(W) + W**2 / 2 + U + U**2 / 4
+
+
+def _mf_u(X, U, W):
+    return 1 + U / 2
+
+
+def _mf_w(X, U, W):
+    return (1 + X / 2) * mp.cos(W) + W
+
+
+def _pointwise(X, g):
+    """(V_x, u*, U_x, G) at x = X from the pointwise algebraic equations (see module doc).
+
+    HJI: p f + x^2 + u^2 - g^2 w^2 = 0, p f_u + 2u = 0, p f_w - 2 g^2 w = 0;
+    filter (U = V + Q): P f(x, 0, w) + x^2 - g^2 h2^2 - g^2 w^2 = 0, P f_w(x, 0, w) = 2 g^2 w;
+    G = 2 g^2 h2 / (P - p).  Linearisation: X = Y solve 2X + (g^-2 - 1) X^2 + 1 = 0."""
+    if X == 0:
+        return mp.mpf(0), mp.mpf(0), mp.mpf(0), 2 * g**2 / (2 * g**2 / _ric(g) - 2 * _ric(g))
+    Xr = _ric(g)
+    h2 = X + X**2 / 3
+
+    def hji(p, uu, ww):
+        return [p * _mf(X, uu, ww) + X**2 + uu**2 - g**2 * ww**2,
+                p * _mf_u(X, uu, ww) + 2 * uu, p * _mf_w(X, uu, ww) - 2 * g**2 * ww]
+
+    p, uu, _ = mp.findroot(hji, (2 * Xr * X, -Xr * X, Xr * X / g**2))
+
+    def fil(P, ww):
+        return [P * _mf(X, 0, ww) + X**2 - g**2 * h2**2 - g**2 * ww**2,
+                P * _mf_w(X, 0, ww) - 2 * g**2 * ww]
+
+    U2 = g**2 / Xr
+    P, _ = mp.findroot(fil, (2 * U2 * X, U2 * X / g**2))
+    return p, uu, P, 2 * g**2 * h2 / (P - p)
+
+
+def _ric(g):
+    a = 1 / g**2 - 1
+    return (-2 - mp.sqrt(4 - 4 * a)) / (2 * a)  # the positive root
+
+
+def test_scalar_nonaffine_coefficients_match_the_pointwise_solution():
+    prob, meas = _scalar()
+    k = 5
+    oc = design_observer_controller(prob, meas, gamma=GAMMA, order=k)
+    assert oc.filter.form == "general" and oc.status == "ok"
+    with mp.workdps(40):
+        g = mp.mpf(GAMMA)
+        ref = [mp.taylor(lambda X, i=i: _pointwise(X, g)[i], 0, k) for i in range(4)]
+    Vx = oc.state_feedback.value.gradient()
+    Qx = oc.filter.value.gradient()
+    for d in range(1, k + 1):
+        assert _coef(Vx, d) == pytest.approx(float(ref[0][d]), rel=1e-9, abs=1e-11)
+        assert _coef(oc.state_feedback.control, d) == pytest.approx(float(ref[1][d]),
+                                                                    rel=1e-9, abs=1e-11)
+        assert _coef(Qx, d) == pytest.approx(float(ref[2][d] - ref[0][d]), rel=1e-9,
+                                             abs=1e-11)
+    for d in range(k):
+        assert _coef(oc.gain, d) == pytest.approx(float(ref[3][d]), rel=1e-9)
+
+
+@pytest.mark.parametrize("order", [1, 2, 3, 4, 5])
+def test_scalar_nonaffine_residuals_and_gain_error_at_the_predicted_order(order):
+    prob, meas = _scalar()
+    oc = design_observer_controller(prob, meas, gamma=GAMMA, order=order)
+    d = oc.to_dict()
+    # both equations: exact through degree k + 1, first non-zero residual at k + 2
+    assert d["filter_residual"]["lowest_degree"] == order + 2
+    assert d["state_feedback_residual"]["lowest_degree"] == order + 2
+    assert d["injection_identity_residual"] < 1e-12
+    # G to degree k - 1: |G_k(x) - G(x)| = O(x^k), halving x divides the error by ~2^k
+    # (x0 small: the coefficients of G grow ~9x per degree, so at 0.02 the next term biases
+    # the ratio by ~0.15; measured at 0.005: 1.03, 2.03, 3.03, 4.03, 5.03)
+    x0 = 0.005
+    with mp.workdps(30):
+        exact = {X: float(_pointwise(mp.mpf(X), mp.mpf(GAMMA))[3]) for X in (x0, x0 / 2)}
+    e1, e2 = (abs(float(oc.gain.evaluate(np.array([X]))[0, 0]) - exact[X]) for X in (x0, x0 / 2))
+    assert np.log2(e1 / e2) == pytest.approx(order, abs=0.08)
+
+
+def test_scalar_nonaffine_linear_part_is_the_dgkf_central_controller():
+    prob, meas = _scalar()
+    oc = design_observer_controller(prob, meas, gamma=GAMMA, order=3)
+    # linearisation: A = 1, B1 = [1, 0], B2 = 1, C1 = [1; 0], D12 = [0; 1], C2 = 1, D21 = [0, 1]
+    plant = (np.array([[1.0]]), np.array([[1.0, 0.0, 1.0]]), np.array([[1.0], [0.0], [1.0]]),
+             np.array([[0, 0, 0], [0, 0, 1.0], [0, 1.0, 0]]))
+    lin = hinf_output_feedback(plant, 1, 1, gamma=GAMMA)
+    Ak, Bk, Ck, Dk = oc.linear_controller()
+    for s in (0.1j, 1.0j, 3.0 + 1.0j):
+        ours = Ck @ np.linalg.solve(s * np.eye(1) - Ak, Bk) + Dk
+        ref = lin.C @ np.linalg.solve(s * np.eye(lin.A.shape[0]) - lin.A, lin.B) + lin.D
+        assert np.allclose(ours, ref, rtol=1e-9)
+
+
+# ------------------------------------------------------------------------ bad input
+def test_noise_entering_the_dynamics_nonlinearly_is_refused():
+    # the linearisation has no v column (B1 k21' = 0), but f depends on v through w v
+    prob = from_sympy([x], [u], [w, v], [_f_sym(x, u, w) + w * v], [x])
+    meas = measurement_from_sympy([x], [w, v], [x + x**2 / 3], [[0, 1]])
+    with pytest.raises(SynthesisAssumptionError, match=r"noise channels must not drive"):
+        design_observer_controller(prob, meas, gamma=GAMMA, order=3)
+    # the same through u (a noise-dependent input gain)
+    prob = from_sympy([x], [u], [w, v], [_f_sym(x, u, w) + u * v**2], [x])
+    with pytest.raises(SynthesisAssumptionError, match=r"f_w k21'"):
+        design_observer_controller(prob, meas, gamma=GAMMA, order=3)
