@@ -179,3 +179,81 @@ def test_noise_entering_the_dynamics_nonlinearly_is_refused():
     prob = from_sympy([x], [u], [w, v], [_f_sym(x, u, w) + u * v**2], [x])
     with pytest.raises(SynthesisAssumptionError, match=r"f_w k21'"):
         design_observer_controller(prob, meas, gamma=GAMMA, order=3)
+
+
+# ------------------------------------------------- the Ch. 5 arm with parametric uncertainty
+def _ch5(disturbance):
+    from flexhinf.hji.arm_output_feedback import ch5_observer_problem
+    from flexhinf.hji.measurement import Measurement
+    from flexhinf.hji.noise_inputs import with_noise_inputs
+    from flexhinf.hji.regulators import ch5_problem
+
+    _, madd, info = ch5_observer_problem()  # its sensors (hub angle, velocity, tip) and h2
+    base = ch5_problem(disturbance=disturbance, integrator=False, friction=False)
+    ny = madd.ny
+    prob = with_noise_inputs(base, ny, names=[f"n_{s}" for s in madd.names])
+    k21 = np.hstack([np.zeros((ny, base.r)), np.diag(info["noise"])])
+    return prob, Measurement(ny=ny, h2_fn=madd.h2_fn, k21=k21, names=madd.names)
+
+
+def test_ch5_arm_with_parametric_and_additive_disturbance():
+    """Thesis Ch. 5, disturbance (5.6) + (5.9): f is not affine in the parametric w."""
+    from flexhinf.hji.filter_general import nonaffine_size
+
+    prob, meas = _ch5("both")
+    assert nonaffine_size(prob.split(3)) > 1e-3  # terms of degree 2 and 3 in w
+    gamma = 3.714  # twice the output-feedback optimum of the linearisation (1.857)
+    oc = design_observer_controller(prob, meas, gamma=gamma, order=3)
+    assert oc.filter.form == "general" and oc.status == "ok"
+    # both residuals vanish through degree k + 2 = 5 (the arm is odd: no even-degree terms)
+    assert np.all(oc.filter.residual_relative < 1e-12)
+    assert np.all(oc.state_feedback.residual.relative < 1e-12)
+    assert oc.filter.identity_residual < 1e-10
+    # linear part: the DGKF central controller of the linearisation (the parametric
+    # channels have zero linear input columns)
+    F, G, K, _ = prob.linearization()
+    C2 = meas.h2(1).block(1).T
+    n, r, ny = prob.n, prob.r, meas.ny
+    Cz = np.vstack([np.eye(1, n) * 1.0, np.zeros((1, n))])  # z = [rho e; u], rho = 1
+    Dz = np.zeros((2, r + 1))
+    Dz[1, r] = 1.0
+    plant = (F, np.hstack([K, G]), np.vstack([Cz, C2]),
+             np.vstack([Dz, np.hstack([meas.k21, np.zeros((ny, 1))])]))
+    lin = hinf_output_feedback(plant, ny, 1, gamma=gamma)
+    Ak, Bk, Ck, Dk = oc.linear_controller()
+    for s in (0.3j, 2.0j, 1.0 + 5.0j):
+        ours = Ck @ np.linalg.solve(s * np.eye(n) - Ak, Bk) + Dk
+        ref = lin.C @ np.linalg.solve(s * np.eye(lin.A.shape[0]) - lin.A, lin.B) + lin.D
+        assert np.allclose(ours, ref, rtol=1e-7, atol=1e-9 * np.abs(ref).max())
+
+
+def test_ch5_arm_with_parametric_disturbance_alone_has_no_filter():
+    # the parametric w of (5.6) multiplies the state: B1 = 0 at the linearisation, so the
+    # filter Riccati equation has no stabilising solution (the rigid mode is not excited)
+    prob, meas = _ch5("parametric")
+    assert not np.any(prob.linearization()[2])
+    with pytest.raises(SynthesisAssumptionError, match="filter Riccati equation has no"):
+        design_observer_controller(prob, meas, gamma=4.0, order=3)
+
+
+# ---------------------------------------------------------------- with_noise_inputs
+def test_with_noise_inputs_leaves_the_dynamics_unchanged():
+    from flexhinf.exceptions import ArgumentError
+    from flexhinf.hji.noise_inputs import with_noise_inputs
+    from flexhinf.hji.solver import compose_dynamics
+
+    base = from_sympy([x1, x2], [u], [w], [x2 + sp.sin(w) * x1 + u**2, -x1 + w * u], [x1, x2])
+    prob = with_noise_inputs(base, 2)
+    assert prob.r == 3 and prob.disturbance_names == ("w", "noise_1", "noise_2")
+    D = 4
+    uu = Series.linear(np.array([[0.3, -0.2]]), D)
+    ww = Series.linear(np.array([[0.5, 0.1]]), D)
+    nn = Series.linear(np.array([[1.0, 2.0], [-3.0, 0.7]]), D)
+    f_new = compose_dynamics(prob, uu, Series.concat([ww, nn]), D)
+    f_old = compose_dynamics(base, uu, ww, D)  # reference: the problem without noise inputs
+    assert float(np.max((f_new - f_old).norms())) < 1e-14
+    assert float(np.max(f_old.norms())) > 0.1
+    with pytest.raises(ArgumentError, match="ny: expected a number of noise inputs >= 1"):
+        with_noise_inputs(base, 0)
+    with pytest.raises(ArgumentError, match="w already name"):
+        with_noise_inputs(base, 1, names=["w"])
