@@ -125,3 +125,21 @@ def test_cli_kronecker_spec_with_measurement_file(tmp_path, capsys):
     data = json.loads(capsys.readouterr().out)
     assert data["status"] == "ok" and data["states"] == ["x1", "x2"]
     assert data["coupling"]["ratio"] == pytest.approx(lin.spectral_radius, rel=1e-6)
+
+
+def test_cli_non_affine_spec_uses_the_general_filter_equation(tmp_path, capsys):
+    # the scalar plant of tests/hji/test_output_feedback_nonaffine.py (validated there
+    # against a pointwise mpmath solution); the CLI must give the Python API's controller
+    spec = _write(tmp_path, 'states = ["x"]\ncontrols = ["u"]\ndisturbances = ["w", "v"]\n'
+                  'f = ["x + x**2/2 + (1 + x/2)*sin(w) + w**2/2 + u + u**2/4"]\nh = ["x"]\n'
+                  '[measurement]\nh2 = ["x + x**2/3"]\nk21 = [[0, 1]]\n')
+    assert main(["hji", str(spec), "--gamma", "3", "--order", "3", "--measure",
+                 "--format", "json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["status"] == "ok" and data["filter_form"] == "general"
+    assert data["filter_residual"]["lowest_degree"] == 5
+    bad = _write(tmp_path, 'states = ["x"]\ncontrols = ["u"]\ndisturbances = ["w", "v"]\n'
+                 'f = ["x + sin(w) + u + w*v"]\nh = ["x"]\n'
+                 '[measurement]\nh2 = ["x"]\nk21 = [[0, 1]]\n', "bad.toml")
+    assert main(["hji", str(bad), "--gamma", "3", "--order", "3", "--measure"]) == 1
+    assert "noise channels must not drive the state" in capsys.readouterr().err
