@@ -257,3 +257,50 @@ def test_with_noise_inputs_leaves_the_dynamics_unchanged():
         with_noise_inputs(base, 0)
     with pytest.raises(ArgumentError, match="w already name"):
         with_noise_inputs(base, 1, names=["w"])
+
+
+def test_two_state_nonaffine_equations_hold_pointwise_to_the_predicted_order():
+    """Two states, two process disturbances entering through sin w, w^2, w2^2, w w2, a control
+    entering through u^2, nonlinear h2 (no closed form).  The filter equation K and the
+    injection identity are evaluated pointwise with the exact f and h2 (SymPy lambdify, not
+    the series; the maximiser w^ by Newton's method on the exact stationarity condition) and
+    the truncated U_x = V_x + Q_x and G: along a ray |K(s x)| = O(s^(k+2)) and
+    |Q_x G - 2 gamma^2 h2~'| = O(s^(k+1)).  (Measured log2 ratios, s = 0.01 vs 0.005:
+    2.999 / 4.002 / 4.996 for K.)"""
+    wb = sp.Symbol("w2", real=True)
+    f = [-0.4 * x1 + x2 + 0.7 * x1**2 + (1 + 0.5 * x2) * sp.sin(w) + 0.3 * w**2 * x1,
+         0.3 * x1 - 0.8 * x2 + 0.6 * x2**2 * x1 + (1 + 0.4 * x1) * u + 0.5 * u**2 + wb
+         + 0.4 * wb**2 + 0.3 * w * wb]
+    h2e = x1 + 0.5 * x2**2 - 0.3 * x1 * x2
+    prob = from_sympy([x1, x2], [u], [w, wb, v], f, [x1, x2])
+    meas = measurement_from_sympy([x1, x2], [w, wb, v], [h2e], [[0, 0, 0.5]])
+    g = 4.0
+    fw0 = [e.subs({u: 0, v: 0}) for e in f]
+    F0 = sp.lambdify((x1, x2, w, wb), fw0)
+    Jw = sp.lambdify((x1, x2, w, wb), sp.Matrix(fw0).jacobian([w, wb]))
+    Hw = [sp.lambdify((x1, x2, w, wb), sp.hessian(e, [w, wb])) for e in fw0]
+    h2f = sp.lambdify((x1, x2), h2e)
+    direction = np.array([0.6, -0.8])
+    for k in (1, 2, 3):
+        oc = design_observer_controller(prob, meas, gamma=g, order=k)
+        assert oc.status == "ok" and oc.filter.form == "general"
+        Vx = oc.state_feedback.value.gradient()
+        Qx = oc.filter.value.gradient()
+
+        def errors(s, Vx=Vx, Qx=Qx, oc=oc):
+            X = s * direction
+            vx, qx = Vx.evaluate(X), Qx.evaluate(X)
+            ux = vx + qx
+            c = np.zeros(2)
+            for _ in range(30):  # Newton on U_x f_w(x, 0, w) - 2 g^2 w = 0
+                grad = ux @ np.array(Jw(*X, *c), float) - 2 * g**2 * c
+                hess = sum(ux[i] * np.array(Hw[i](*X, *c), float) for i in range(2))
+                c = c - np.linalg.solve(hess - 2 * g**2 * np.eye(2), grad)
+            h = h2f(*X) / 0.5  # y~ = y / 0.5
+            K = ux @ np.array(F0(*X, *c), float) + X @ X - g**2 * c @ c - g**2 * h * h
+            Gy = oc.gain.evaluate(X)[:, 0] / 2.0  # G~ = G / 2
+            return abs(K), abs(qx @ Gy - 2 * g**2 * h)
+
+        (k_a, i_a), (k_b, i_b) = errors(0.01), errors(0.005)
+        assert np.log2(k_a / k_b) == pytest.approx(k + 2, abs=0.1)
+        assert np.log2(i_a / i_b) == pytest.approx(k + 1, abs=0.1)
