@@ -1,17 +1,20 @@
 r"""Nonlinear H-infinity measurement feedback: the observer-based controller of Isidori &
 Astolfi (1992) by power series (thesis Ch. 8, "Design based on measurement feedback").
 
-Plant (the solver's convention, :mod:`flexhinf.hji.problem`, affine in u and w for the
-filter equation) and measurement (:class:`~flexhinf.hji.measurement.Measurement`)::
+Plant (the solver's convention, :mod:`flexhinf.hji.problem`) and measurement
+(:class:`~flexhinf.hji.measurement.Measurement`)::
 
-    x' = f(x) + g1(x) w + g2(x) u,   z = [h1(x); u],   y = h2(x) + k21 w
+    x' = f(x) + g1(x) w + g2(x) u   (Isidori & Astolfi 1992)
+    x' = f(x, u, w)                 (Isidori & Kang 1995; :mod:`flexhinf.hji.filter_general`)
+    z = [h1(x); u],   y = h2(x) + k21 w
 
 Controller (xi(0) = 0)::
 
     xi' = f(xi, u*(xi), w*(xi)) + G(xi) (y - h2(xi) - k21 w*(xi)),   u = u*(xi)
 
 with V, u*, w* from :func:`~flexhinf.hji.solve_hji` and G from the filter equation
-(:mod:`flexhinf.hji.filter_hj`).  Equations, conventions and references:
+(:mod:`flexhinf.hji.filter_hj` for an affine plant, :mod:`flexhinf.hji.filter_general`
+otherwise).  Equations, conventions and references:
 ``docs/nonlinear-output-feedback.md``.
 """
 
