@@ -53,31 +53,50 @@ def nonaffine_size(C: list[Series]) -> float:
     return top / ref
 
 
-def restrict_to_disturbance(C: list[Series], m: int, r: int) -> list[Series]:
-    """The input split of ``f(x, 0, w~)`` in ``w~`` alone.
+def restrict_to_disturbance(C: list[Series], m: int, r: int
+                            ) -> tuple[list[Series], NDArray[np.intp]]:
+    """The input split of ``f(x, 0, w~)`` in the w~ components that f depends on.
 
-    ``C[b]`` has components ``(n, N_b(m + r))`` (monomials in ``c = (u~, w~)``); the result
-    ``Cw[b]`` has components ``(n, N_b(r))``: the monomials without a u~ factor, re-indexed as
-    monomials in w~.
+    ``C[b]`` has components ``(n, N_b(m + r))`` (monomials in ``c = (u~, w~)``).  Returns
+    ``(Cw, used)``: ``used`` are the indices of the w~ components that appear in
+    ``f(x, 0, w~)`` (the others, e.g. measurement noise, have a zero maximiser and drop out
+    of K), and ``Cw[b]`` has components ``(n, N_b(len(used)))``: the monomials without a u~
+    factor and without an unused component, re-indexed as monomials in ``w~[used]``.
     """
     nc = m + r
-    out: list[Series] = []
+    rows: list[tuple[NDArray[np.int64], NDArray[np.intp]]] = []
+    present = np.zeros(r, dtype=bool)
     for b, Cb in enumerate(C):
         E = exponents(nc, b).astype(np.int64)
         sel = np.nonzero(E[:, :m].sum(axis=1) == 0)[0]
-        pos = rank(E[sel, m:]) if (r and b) else np.zeros(sel.size, np.int64)
-        nb = count(r, b)
+        rows.append((E[sel, m:], sel))
+        for blk in Cb.blocks:
+            if blk is None or sel.size == 0:
+                continue
+            nz = np.any(blk[..., sel] != 0, axis=tuple(range(blk.ndim - 1)))
+            if np.any(nz):
+                present |= np.any(E[sel[nz], m:] > 0, axis=0)
+    used = np.nonzero(present)[0].astype(np.intp)
+    ru = int(used.size)
+    out: list[Series] = []
+    for b, Cb in enumerate(C):
+        Ew, sel = rows[b]
+        keep = np.nonzero(Ew[:, np.setdiff1d(np.arange(r), used)].sum(axis=1) == 0)[0] \
+            if ru < r else np.arange(Ew.shape[0])
+        pos = rank(Ew[keep][:, used]) if (ru and b) else np.zeros(keep.size, np.int64)
+        src = sel[keep]
+        nb = count(ru, b)
         blocks: list[NDArray[np.float64] | None] = []
         for blk in Cb.blocks:
             if blk is None:
                 blocks.append(None)
                 continue
             new = np.zeros(blk.shape[:-1] + (nb,), dtype=blk.dtype)
-            new[..., pos] = blk[..., sel]
+            new[..., pos] = blk[..., src]
             blocks.append(new)
         out.append(Series(Cb.nvars, Cb.order, blocks, shape=Cb.shape[:-1] + (nb,),
                           dtype=Cb.dtype))
-    return out
+    return out, used
 
 
 def noise_direction_residual(C: list[Series], directions: NDArray[np.float64]) -> float:
@@ -118,33 +137,44 @@ class _Hamiltonian:
             out.append(p.with_order(D).contract(Cb.with_order(D), "k,kj->j"))
         return out
 
-    def maximiser(self, p: Series, D: int) -> Series:
-        """w^ to degree D: the fixed point of ``w = (d f/d w~)' p / (2 gamma^2)``."""
+    def maximiser(self, p: Series, D: int, w0: Series | None = None,
+                  iterations: int | None = None) -> Series:
+        """w^ to degree D: the fixed point of ``w = (d f/d w~)' p / (2 gamma^2)``.
+
+        Each pass fixes one more degree (the degree-j part of the map depends on w up to
+        degree j - 1 and on p up to degree j), so ``iterations`` passes from a ``w0`` exact
+        through degree ``D - iterations`` give w^ exact through degree D (default: D passes
+        from 0).
+        """
         n, r = self.n, self.r
-        s = self._s(p, D)
-        w = Series.zeros(n, D, (r,))
+        w = Series.zeros(n, D, (r,)) if w0 is None else w0.with_order(D)
         if r == 0:
             return w
-        for _ in range(D):
+        s = self._s(p, D)
+        # d (p . Cw_b c^b) / dc as coefficients of c^[b-1], with b
+        grads: list[tuple[int, Series]] = []
+        for b in range(1, len(self.Cw)):
+            sb = s[b]
+            tab = self.tables[b]
+            if sb is None or tab is None:
+                continue
+            src, fac = tab
+            blocks = [None if blk is None else blk[:, src] * fac for blk in sb.blocks]
+            grads.append((b, Series(n, sb.order, blocks, shape=src.shape)))  # (N_{b-1}, r)
+        for _ in range(D if iterations is None else iterations):
             P = input_powers(w, max(len(self.Cw) - 2, 0))
             acc = Series.zeros(n, D, (r,))
-            for b in range(1, len(self.Cw)):
-                sb = s[b]
-                tab = self.tables[b]
-                if sb is None or tab is None:
-                    continue
-                src, fac = tab
-                blocks = [None if blk is None else blk[:, src] * fac for blk in sb.blocks]
-                grad_b = Series(n, sb.order, blocks, shape=src.shape)  # (N_{b-1}(r), r)
-                acc = acc + grad_b.contract(P[b - 1].with_order(D), "tj,t->j")
+            for b, gb in grads:
+                acc = acc + gb.contract(P[b - 1].with_order(D), "tj,t->j")
             w = acc.scale(0.5 / self.g2)
         return w
 
-    def evaluate(self, U: Series, D: int, wdeg: int) -> tuple[list[Series], Series]:
+    def evaluate(self, U: Series, D: int, wdeg: int, w0: Series | None = None,
+                 iterations: int | None = None) -> tuple[list[Series], Series]:
         """The terms of K to degree D (p from U, w^ to degree ``wdeg``) and w^."""
         n = self.n
         p = U.gradient().with_order(D)
-        w = self.maximiser(p, wdeg).with_order(D)
+        w = self.maximiser(p.truncate(wdeg), wdeg, w0, iterations).with_order(D)
         P = input_powers(w, len(self.Cw) - 1)
         pf = Series.zeros(n, D, ())
         for b, Cb in enumerate(self.Cw):
@@ -166,7 +196,8 @@ def solve_general_filter_series(*, n: int, r: int, order: int, gamma: float, Cw:
     Parameters
     ----------
     n, r, order, gamma
-        States, disturbances (weighted), order k, finite attenuation level.
+        States, number of disturbance components in ``Cw``, order k, finite attenuation
+        level.
     Cw : list of Series
         Input split of ``f(x, 0, w~)`` (:func:`restrict_to_disturbance`), to degree k + 1.
     qK : Series
@@ -193,15 +224,17 @@ def solve_general_filter_series(*, n: int, r: int, order: int, gamma: float, Cw:
     ham = _Hamiltonian(n, r, gamma, Cw, qK)
     Ub: list[NDArray[np.float64] | None] = [None, None, quadratic_block(U2)]
     imag_max = 0.0
+    w_prev: Series | None = None
     for m in range(3, k + 2):
         U = Series(n, m - 1, Ub[:m], shape=())
-        terms, _ = ham.evaluate(U, m, m - 2)
+        # w^ through degree m - 2: one pass from the previous step's (exact through m - 3)
+        terms, w_prev = ham.evaluate(U, m, m - 2, w0=w_prev, iterations=1)
         Rm = sum((t.block(m) for t in terms), np.zeros(count(n, m)))
         Um, imag = lie.solve(-Rm, m)
         imag_max = max(imag_max, imag / max(1.0, float(np.max(np.abs(Um), initial=0.0))))
         Ub.append(Um)
     U = Series(n, k + 1, Ub, shape=())
-    terms, _ = ham.evaluate(U, k + 2, k)
+    terms, _ = ham.evaluate(U, k + 2, k, w0=w_prev, iterations=1 if w_prev is not None else k)
     degs = np.arange(2, k + 3)
     sizes, rels = [], []
     for dg in degs:

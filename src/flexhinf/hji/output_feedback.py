@@ -476,8 +476,9 @@ def design_observer_controller(problem: HJIProblem | str | Mapping, measurement:
     else:
         h2k = h2s.with_order(k + 2)
         qK = problem.cost(k + 2).with_order(k + 2) - h2k.dot(h2k).scale(g2)
+        Cw, used = restrict_to_disturbance(C, m, r)
         fil = solve_general_filter_series(
-            n=n, r=r, order=k, gamma=g, Cw=restrict_to_disturbance(C, m, r), qK=qK,
+            n=n, r=int(used.size), order=k, gamma=g, Cw=Cw, qK=qK,
             h2=h2s.truncate(k), value=sf.value, U2=X + PQ, PQ=PQ, Aq=Aq,
             resonance_rtol=resonance_rtol)
     gain = fil.gain.contract(Series.constant(T, n, fil.gain.order), "ij,jk->ik")
