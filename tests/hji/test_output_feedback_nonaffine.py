@@ -168,6 +168,34 @@ def test_scalar_nonaffine_linear_part_is_the_dgkf_central_controller():
         assert np.allclose(ours, ref, rtol=1e-9)
 
 
+def test_scalar_nonaffine_closed_loop_attenuates_and_converges():
+    """The conclusion of the theorem, checked by simulation (SciPy solve_ivp of the exact
+    non-affine plant with the polynomial controller, independent of the series): from
+    x = xi = 0, int |z|^2 <= gamma^2 int |w|^2 for a decaying two-channel disturbance, and
+    the loop returns to 0 from x(0) = 0.2 with w = 0."""
+    from scipy.integrate import solve_ivp
+
+    prob, meas = _scalar()
+    oc = design_observer_controller(prob, meas, gamma=GAMMA, order=5)
+    Fm, Hm = oc.controller_maps()
+
+    def rhs(t, s, amp):
+        X, xi = s[0], s[1]
+        w_ = amp * np.sin(2 * t) * np.exp(-t / 4)
+        v_ = 0.5 * amp * np.cos(3 * t) * np.exp(-t / 4)
+        u_ = Hm(np.array([xi]))[0]
+        y = X + X**2 / 3 + v_
+        fx = X + X**2 / 2 + (1 + X / 2) * np.sin(w_) + w_**2 / 2 + u_ + u_**2 / 4
+        return [fx, Fm(np.array([xi, y]))[0], X * X + u_ * u_, w_ * w_ + v_ * v_]
+
+    sol = solve_ivp(rhs, (0, 40), [0, 0, 0, 0], args=(0.1,), rtol=1e-9, atol=1e-12)
+    assert sol.status == 0
+    ratio = np.sqrt(sol.y[2, -1] / sol.y[3, -1])
+    assert ratio < GAMMA
+    sol = solve_ivp(rhs, (0, 30), [0.2, 0, 0, 0], args=(0.0,), rtol=1e-9, atol=1e-12)
+    assert abs(sol.y[0, -1]) < 1e-8 and abs(sol.y[1, -1]) < 1e-8
+
+
 # ------------------------------------------------------------------------ bad input
 def test_noise_entering_the_dynamics_nonlinearly_is_refused():
     # the linearisation has no v column (B1 k21' = 0), but f depends on v through w v
