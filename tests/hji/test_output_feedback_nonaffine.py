@@ -229,7 +229,7 @@ def test_ch5_arm_with_parametric_and_additive_disturbance():
     from flexhinf.hji.filter_general import nonaffine_size
 
     prob, meas = _ch5("both")
-    assert nonaffine_size(prob.split(3)) > 1e-3  # terms of degree 2 and 3 in w
+    assert nonaffine_size(prob.split(3)) > 1e-3  # terms of degree 2 and 3 in the inputs
     gamma = 3.714  # twice the output-feedback optimum of the linearisation (1.857)
     oc = design_observer_controller(prob, meas, gamma=gamma, order=3)
     assert oc.filter.form == "general" and oc.status == "ok"
