@@ -264,6 +264,27 @@ def test_ch5_arm_with_parametric_disturbance_alone_has_no_filter():
         design_observer_controller(prob, meas, gamma=4.0, order=3)
 
 
+def test_ch7_split_is_accepted_as_non_affine_but_y_is_singular():
+    """Thesis Ch. 7 (7.26)-(7.29): v = the unmodelled modes as the disturbance.  f is far from
+    affine in v, which the general form accepts; with sensors on the design states only
+    (e, theta_r', eta) the filter Riccati solution is singular: v does not reach every state
+    direction (B1 has rank 6 of 7)."""
+    from flexhinf.hji.filter_general import nonaffine_size
+    from flexhinf.hji.measurement import measurement_from_matrices
+    from flexhinf.hji.noise_inputs import with_noise_inputs
+    from flexhinf.hji.regulators import ch7_problem
+
+    prob0 = ch7_problem(friction=False)[0]
+    assert nonaffine_size(prob0.split(3)) > 0.1
+    assert np.linalg.matrix_rank(prob0.linearization()[2]) == prob0.n - 1
+    ny, n = 3, prob0.n
+    C = np.zeros((ny, n))
+    C[0, 0] = C[1, 1] = C[2, n - 1] = 1.0
+    meas = measurement_from_matrices(C, np.hstack([np.zeros((ny, prob0.r)), 1e-3 * np.eye(ny)]))
+    with pytest.raises(SynthesisAssumptionError, match="Y is singular"):
+        design_observer_controller(with_noise_inputs(prob0, ny), meas, gamma=7.44, order=1)
+
+
 # ---------------------------------------------------------------- with_noise_inputs
 def test_with_noise_inputs_leaves_the_dynamics_unchanged():
     from flexhinf.exceptions import ArgumentError
