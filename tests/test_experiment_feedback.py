@@ -70,8 +70,9 @@ def test_nonlinear_hook_runs_an_observer_controller_like_the_linear_one():
 
 
 def test_nl_scan_by_run_mode():
-    # the budget rule of experiments.feedback: --fast searches NL_SCAN only, the default and
-    # full runs NL_SCAN_DEFAULT, which contains every --fast pair (so no claim loses its scan)
+    # the budget rule of experiments.feedback: --fast searches NL_SCAN only, the default run
+    # NL_SCAN_DEFAULT, which contains every --fast pair (so no claim loses its scan), and
+    # --full every (chapter, order) pair with and without noise (issue 15 item 4)
     from pathlib import Path
 
     from flexhinf.experiments.base import RunContext
@@ -85,3 +86,54 @@ def test_nl_scan_by_run_mode():
     assert FB.nl_scan_noise(RunContext(mode="fast", out_dir=Path("."))) == ()
     noisy = FB.nl_scan_noise(RunContext(mode="default", out_dir=Path(".")))
     assert noisy == FB.NL_SCAN_NOISE_DEFAULT and set(noisy) <= set(default)
+    assert ("ch7", 3) in default
+    every = {(c, k) for c in ("ch5", "ch7") for k in FB.NONLINEAR_ORDERS}
+    full = RunContext(mode="full", out_dir=Path("."))
+    assert set(FB.nl_scan(full)) == every == set(FB.nl_scan_noise(full))
+    assert set(default) <= every and set(noisy) <= every
+
+
+def _dp5_real_axis_bound():
+    # the Dormand-Prince 5(4) stability function (Hairer & Wanner II, IV.2: the degree-6
+    # polynomial sum_{k<=5} z^k/k! + z^6/600 of the 7-stage FSAL pair); its root of |R| = 1
+    # on the negative real axis (-3.3066...) found by bisection here
+    from math import factorial
+
+    def R(x):
+        return sum(x ** k / factorial(k) for k in range(6)) + x ** 6 / 600
+
+    lo, hi = -4.0, -3.0  # |R(-4)| > 1, |R(-3)| < 1
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if abs(R(mid)) > 1 else (lo, mid)
+    return hi
+
+
+def test_ch7_nonlinear_output_loop_is_step_limited_by_its_fast_observer_mode():
+    # the diagnosis of the module docstring: the Ch. 7 order-3 observer loop has one fast real
+    # mode (Jacobian of the closed loop by central differences at the end of a settled run)
+    # and DP5 takes the steps its stability bound allows on it: steps ~ T |lambda| / 3.3066
+    # (independent: the stability polynomial above), ~10x those of the state-feedback loop
+    d = FB._nl_design("ch7", 3, 5.0)
+    cfg = _cfg("ch7")
+    loop = FB.nonlinear_output_loop(cfg, d, 1.0)
+    r = simulate(loop, t_final=5.0, deflection_bound=None)
+    assert r.status == "settled" or r.reached_end
+    z, t = np.array(r.z_end, dtype=float), 5.0
+    J = np.empty((z.size, z.size))
+    for i in range(z.size):
+        h = 1e-6 * max(1.0, abs(z[i]))
+        e = np.zeros(z.size)
+        e[i] = h
+        J[:, i] = (loop.rhs(t, z + e) - loop.rhs(t, z - e)) / (2 * h)
+    lam = np.linalg.eigvals(J)
+    fast = lam[np.argmax(np.abs(lam))]
+    assert abs(fast.imag) < 1e-6 * abs(fast) and fast.real < -2000  # one fast real mode
+    # the next fastest are the arm's deflection modes (|lambda| < 400 /s)
+    assert np.sort(np.abs(lam))[-2] < 400
+    predicted = 5.0 * abs(fast.real) / abs(_dp5_real_axis_bound())
+    assert abs(r.n_steps - predicted) < 0.05 * predicted
+    sf = simulate(steps.closed_loop(steps.config(
+        order=3, **{k: v for k, v in FB.SETTINGS["ch7"].items() if k != "design_modes"},
+        horizon=5.0), 1.0), t_final=5.0, deflection_bound=None)
+    assert sf.n_steps < 0.25 * r.n_steps

@@ -20,12 +20,23 @@ order 3; see docs/nonlinear-output-feedback.md 5b), built
 by :func:`_nl_design` and run through :func:`nonlinear_output_loop`
 (:func:`flexhinf.sim.regulator.observer_controller`): claims
 ``fb.<ch>.output_nl<k>.step_2pi`` and ``fb.<ch>.output_nl<k>_noise.step_2pi`` (the 2 pi
-step, its verdict and rms tip error, without / with noise); the largest stable step is
-searched only for the (chapter, order) pairs of :func:`nl_scan`: in --fast :data:`NL_SCAN`
-(Ch. 5, order 3: a Ch. 7 order-5 run of 20 s costs ~11 s CPU and the Ch. 5 order-5 search
-~10 s, beyond the fb budget), in the default and full runs :data:`NL_SCAN_DEFAULT` (Ch. 5,
-orders 3 and 5; the Ch. 7 searches stay beyond the default budget), and with sensor noise
-for the pairs of :func:`nl_scan_noise` (default and full runs: Ch. 5, order 3).
+step, its verdict and rms tip error, without / with noise, and, where searched, the largest
+stable step in the measured text); the largest stable step is searched for the (chapter,
+order) pairs of :func:`nl_scan` and, with sensor noise, of :func:`nl_scan_noise`:
+
+* --fast: :data:`NL_SCAN` (Ch. 5, order 3), no noisy search;
+* default: :data:`NL_SCAN_DEFAULT` (Ch. 5 orders 3 and 5, Ch. 7 order 3) and
+  :data:`NL_SCAN_NOISE_DEFAULT` (Ch. 5, order 3);
+* --full: every (chapter, order) pair, with and without noise (:data:`NL_SCAN_FULL`).
+
+Why the Ch. 7 searches are expensive (docs/nonlinear-output-feedback.md 5b, "Step count"):
+the Ch. 7 observer has one fast real closed-loop mode, lambda = -3690 /s at the order-3
+operating point (the Jacobian of the closed loop; it lives in the observer's rate estimates),
+and the Dormand-Prince 5(4) step is stability-limited on it: h <= 3.3065 / 3690 = 0.90 ms,
+i.e. ~33,500 steps for 30 s (measured: 33,490), against ~3,600 steps for the order-3
+state-feedback loop of the same chapter (fastest mode -24.6 +- 291.6j, the arm's own).  So a
+Ch. 7 order-3 default search costs ~52 s CPU and an order-5 one several minutes: the
+default run gets the Ch. 7 order-3 search only, --full all of them.
 
 Claims ``fb.*`` are labelled as an extension of the thesis.
 """
@@ -66,13 +77,15 @@ NONLINEAR_ORDERS = (3, 5)
 #: run mode (--fast budget: a Ch. 7 order-5 run of 20 s costs ~11 s CPU and the Ch. 5 order-5
 #: search ~10 s in --fast, so the others get the 2 pi step only there)
 NL_SCAN = (("ch5", 3),)
-#: the pairs searched in the default and full runs (the default run's budget allows the
-#: Ch. 5 order-5 search, not the Ch. 7 ones: a 30 s Ch. 7 run costs seconds and the scan
-#: of the default resolution needs tens of them)
-NL_SCAN_DEFAULT = (("ch5", 3), ("ch5", 5))
-#: the pairs whose largest stable step is also searched with sensor noise (default and full
-#: runs only; the noisy Ch. 5 order-3 search costs ~13 s of CPU in the default run)
+#: the pairs searched in the default run: the Ch. 5 ones and Ch. 7 order 3 (~52 s CPU: 80
+#: scan amplitudes and the bisection, each stable 30 s run ~33,500 steps, see the module
+#: docstring); the Ch. 7 order-5 search costs several minutes and is left to --full
+NL_SCAN_DEFAULT = (("ch5", 3), ("ch5", 5), ("ch7", 3))
+#: the pairs whose largest stable step is also searched with sensor noise in the default
+#: run (the noisy Ch. 5 order-3 search costs ~13 s of CPU)
 NL_SCAN_NOISE_DEFAULT = (("ch5", 3),)
+#: --full: every (chapter, order) pair, with and without sensor noise (issue 15 item 4)
+NL_SCAN_FULL = tuple((c, k) for c in ("ch5", "ch7") for k in NONLINEAR_ORDERS)
 SETTINGS: dict[str, dict[str, Any]] = {
     "ch5": dict(chapter="ch5", gamma=10.0, weight=5.0, sim_modes=1, disturbance="additive",
                 design_modes=1),
@@ -176,14 +189,16 @@ def _nl_design(chapter: str, order: int, weight: float) -> Any:
 
 def nl_scan(ctx: RunContext) -> tuple[tuple[str, int], ...]:
     """(chapter, order) pairs of (c) whose largest stable step is searched in this run mode:
-    :data:`NL_SCAN` in --fast, :data:`NL_SCAN_DEFAULT` otherwise."""
-    return NL_SCAN if ctx.mode == "fast" else NL_SCAN_DEFAULT
+    :data:`NL_SCAN` in --fast, :data:`NL_SCAN_DEFAULT` in the default run,
+    :data:`NL_SCAN_FULL` in --full."""
+    return ctx.resolution(NL_SCAN, NL_SCAN_DEFAULT, NL_SCAN_FULL)
 
 
 def nl_scan_noise(ctx: RunContext) -> tuple[tuple[str, int], ...]:
     """(chapter, order) pairs of (c) whose largest stable step is also searched with sensor
-    noise: none in --fast, :data:`NL_SCAN_NOISE_DEFAULT` otherwise."""
-    return () if ctx.mode == "fast" else NL_SCAN_NOISE_DEFAULT
+    noise: none in --fast, :data:`NL_SCAN_NOISE_DEFAULT` in the default run,
+    :data:`NL_SCAN_FULL` in --full."""
+    return ctx.resolution((), NL_SCAN_NOISE_DEFAULT, NL_SCAN_FULL)
 
 
 def _scanned_txt(scan: tuple[tuple[str, int], ...]) -> str:
@@ -359,9 +374,10 @@ def run(ctx: RunContext) -> ChapterResult:
                  f"seeded sensor noise ({noise_txt}); the nonlinear observer-based controller "
                  "(Isidori-Astolfi, orders 3 and 5, with integral action on the tip error) "
                  "gets the 2 pi step with and without noise in both settings and the largest "
-                 f"stable step for {_scanned_txt(nl_scan(ctx))} only"
-                 + (f" (with sensor noise also for {_scanned_txt(nl_scan_noise(ctx))})"
-                    if nl_scan_noise(ctx) else "") + " (budget).")
+                 f"stable step for {_scanned_txt(nl_scan(ctx))}"
+                 + (f" (with sensor noise for {_scanned_txt(nl_scan_noise(ctx))})"
+                    if nl_scan_noise(ctx) else "")
+                 + ("" if ctx.mode == "full" else " (the others in --full: budget)") + ".")
     return out
 
 
@@ -445,23 +461,28 @@ def _bar_figure(ctx: RunContext, results: dict[str, dict[str, Any]]) -> FigureOu
 
     fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 4))
     x = np.arange(len(results))
-    nb = len(VARIANTS) + len(NONLINEAR_ORDERS)
+    nl_bars = [(o, tag) for o in NONLINEAR_ORDERS for tag in ("", "_noise")]
+    nb = len(VARIANTS) + len(nl_bars)
     w = 0.8 / nb
     for k, v in enumerate(VARIANTS):
         a1.bar(x + (k - (nb - 1) / 2) * w, [results[ch][v] for ch in results], w,
                label=LABELS[v])
         a2.bar(x + (k - (nb - 1) / 2) * w, [results[ch][v + "_tip_rms"] for ch in results], w,
                label=LABELS[v])
-    for j, o in enumerate(NONLINEAR_ORDERS):
+    for j, (o, tag) in enumerate(nl_bars):
         k = len(VARIANTS) + j
         rows = [results[ch].get("nl", {}).get(str(o), {}) for ch in results]
+        noisy = ", noisy" if tag else ""
+        searched = nl_scan_noise(ctx) if tag else nl_scan(ctx)
         a1.bar(x + (k - (nb - 1) / 2) * w,
-               [np.nan if r.get("max_step") is None else r["max_step"] for r in rows], w,
-               label=f"sensors, nonlinear order {o} + integral (searched: "
-                     f"{_scanned_txt(nl_scan(ctx))})",
-               hatch="//")
-        a2.bar(x + (k - (nb - 1) / 2) * w, [r.get("tip_rms", np.nan) for r in rows], w,
-               label=f"sensors, nonlinear order {o}: 2 pi step", hatch="//")
+               [np.nan if r.get("max_step" + tag) is None else r["max_step" + tag]
+                for r in rows], w,
+               label=f"sensors, nonlinear order {o} + integral{noisy} (searched: "
+                     f"{_scanned_txt(searched) or 'none'})",
+               hatch="xx" if tag else "//")
+        a2.bar(x + (k - (nb - 1) / 2) * w, [r.get("tip_rms" + tag, np.nan) for r in rows], w,
+               label=f"sensors, nonlinear order {o}{noisy}: 2 pi step",
+               hatch="xx" if tag else "//")
     for a in (a1, a2):
         a.set_xticks(x, [ch.upper() for ch in results])
     a1.axhline(TWO_PI, color="k", ls="--", lw=0.8, label="2 pi")
@@ -476,7 +497,8 @@ def _bar_figure(ctx: RunContext, results: dict[str, dict[str, Any]]) -> FigureOu
                      "and Ch. 7 settings: full state vs hub angle + hub velocity + tip "
                      f"position, without and with seeded sensor noise (bars at {cap:g} rad "
                      "are the scan limit, lower bounds); hatched: the nonlinear observer-"
-                     "based controllers of orders 3 and 5 with integral action (largest step "
-                     f"searched for {_scanned_txt(nl_scan(ctx))} only; tip error of their 2 pi "
-                     "step, "
-                     "missing where it did not settle).")
+                     "based controllers of orders 3 and 5 with integral action, without (//) "
+                     "and with (xx) sensor noise (largest step searched for "
+                     f"{_scanned_txt(nl_scan(ctx))} without noise and for "
+                     f"{_scanned_txt(nl_scan_noise(ctx)) or 'none'} with noise; tip error of "
+                     "their 2 pi step, missing where it did not settle).")
