@@ -16,8 +16,20 @@ Default 6-mode nonlinear arm (friction on), step of 1 rad, 10 s, DP5(4) rtol 1e-
 The compiled loop evaluates the state and output maps as one map on one monomial tree and
 splits off the B H(xi) term (sim.closed_loop._dynamic_map_blocks): see docs/sim.md.
 
+* ch7_nl3: the loops of the Ch. 7 measurement-feedback claims (experiments.feedback): the
+  order-3 state-feedback regulator of Ch. 7 (experiments.steps, design on 3 modes, 6-mode
+  arm) vs the order-3 observer-based controller with integral action of
+  ``fb.ch7.output_nl3.*`` (same arm, same step, same tolerances as the other pairs).
+
 With noise (``--noise``, also in the default run): the linear output-feedback loop with the
 sensors' noise (1e-3 rad, 1e-2 rad/s, 1e-3 rad; samples every 5 ms (sim.noise default), seed 0).
+
+Per loop also the fastest mode of the closed-loop Jacobian (central differences of
+``ClosedLoop.rhs`` at the end state) and the step count the Dormand-Prince 5(4) stability
+bound alone would force, TF |lambda_max| / 3.3066 (real-axis bound of its stability
+polynomial; a lower bound for complex modes, whose bound is a little larger): where the
+measured step count is far above it, the steps are accuracy-limited (the transient), where it
+is close, stability-limited (a stiff loop: only an implicit / exponential integrator helps).
 
 Run:  .venv/bin/python bench/sim_output_feedback.py [--quick]
 Writes bench/results/sim_output_feedback.json / .md.
@@ -100,13 +112,42 @@ def loops() -> dict[str, ClosedLoop]:
     qui_sf = C.PolynomialFeedback(H5x, H5c, C.physical(arm.n))
     qui_of = observer_form(A, B, Cm, L, H5x, H5c, meas)
     noise = sensor_noise(SENSORS, t_final=TF, seed=0)
-    return {"linear_state": ClosedLoop.build(arm, lin_sf, reference=ref),
+    from flexhinf.experiments import feedback as FB
+    from flexhinf.experiments import steps as ST
+    from flexhinf.hji.arm_output_feedback import arm_observer_controller
+
+    ch7 = {k: v for k, v in FB.SETTINGS["ch7"].items() if k != "design_modes"}
+    ch7_sf = ST.closed_loop(ST.config(order=3, **ch7), 1.0)
+    cfg7 = ST.config(order=1, **ch7)
+    rho = float(cfg7["weight"])  # the design of experiments.feedback for fb.ch7.output_nl3
+    d7 = arm_observer_controller(order=3, weight=rho, integral_weight=rho,
+                                 gamma_factor=FB.GAMMA_FACTOR,
+                                 modes=int(FB.SETTINGS["ch7"]["design_modes"]))
+    ch7_of = FB.nonlinear_output_loop(cfg7, d7, 1.0)
+    return {"ch7_nl3_state": ch7_sf, "ch7_nl3_output": ch7_of,
+            "linear_state": ClosedLoop.build(arm, lin_sf, reference=ref),
             "linear_output": ClosedLoop.build(arm, lin_of, reference=ref),
             "linear_output_noise": ClosedLoop.build(arm, lin_of, reference=ref, noise=noise),
             "cubic_state": ClosedLoop.build(arm, cub_sf, reference=ref),
             "cubic_output": ClosedLoop.build(arm, cub_of, reference=ref),
             "quintic_state": ClosedLoop.build(arm, qui_sf, reference=ref),
             "quintic_output": ClosedLoop.build(arm, qui_of, reference=ref)}
+
+
+DP5_REAL_BOUND = 3.3066  # |R(z)| = 1 on the negative real axis, R the DP5 stability polynomial
+
+
+def fastest_mode(lp: ClosedLoop, z: np.ndarray, t: float) -> complex:
+    """Eigenvalue of largest modulus of the closed-loop Jacobian at (t, z)."""
+    z = np.asarray(z, dtype=float)
+    J = np.empty((z.size, z.size))
+    for i in range(z.size):
+        h = 1e-6 * max(1.0, abs(z[i]))
+        e = np.zeros(z.size)
+        e[i] = h
+        J[:, i] = (lp.rhs(t, z + e) - lp.rhs(t, z - e)) / (2 * h)
+    lam = np.linalg.eigvals(J)
+    return complex(lam[np.argmax(np.abs(lam))])
 
 
 def main() -> int:
@@ -137,19 +178,26 @@ def main() -> int:
                   med["linear_output_noise"] / med["linear_state"],
               "cubic_output / cubic_state": med["cubic_output"] / med["cubic_state"],
               "quintic_output / quintic_state":
-                  med["quintic_output"] / med["quintic_state"]}
+                  med["quintic_output"] / med["quintic_state"],
+              "ch7_nl3_output / ch7_nl3_state": med["ch7_nl3_output"] / med["ch7_nl3_state"]}
     per_rhs = {k.replace("output", "output per RHS").replace("state", "state per RHS"):
                (med[a] / last[a].n_rhs) / (med[b] / last[b].n_rhs)
                for k, (a, b) in {"cubic_output / cubic_state": ("cubic_output", "cubic_state"),
                                  "quintic_output / quintic_state": ("quintic_output",
                                                                     "quintic_state"),
                                  "linear_output / linear_state": ("linear_output",
-                                                                  "linear_state")}.items()}
+                                                                  "linear_state"),
+                                 "ch7_nl3_output / ch7_nl3_state": ("ch7_nl3_output",
+                                                                    "ch7_nl3_state")}.items()}
     ratios.update(per_rhs)
     rows = {k: {"seconds": times[k], "median": med[k], "steps": last[k].n_steps,
                 "rhs": last[k].n_rhs, "us_per_rhs": 1e6 * med[k] / last[k].n_rhs,
                 "status": last[k].status, "n_states": int(last[k].z_end.size),
                 "final_tip_error": float(abs(last[k].tip_rad[-1] - 1.0))} for k in L}
+    for k, r in rows.items():
+        lam = fastest_mode(L[k], last[k].z_end, TF)
+        r["fastest_mode"] = [lam.real, lam.imag]
+        r["dp5_stability_steps"] = TF * abs(lam) / DP5_REAL_BOUND
     out = {"benchmark": "output- vs state-feedback closed loops, 6-mode arm, 1 rad step, 10 s",
            "machine": environment(), "tolerances": {"rtol": RTOL, "atol": ATOL},
            "repeats": reps, "rows": rows, "ratios_of_medians": ratios, "longer_runs": longer}
@@ -162,11 +210,14 @@ def main() -> int:
           f"6-mode arm (friction), 1 rad step, {TF:g} s, DP5(4) rtol {RTOL:g} atol {ATOL:g}; "
           f"median of {reps} interleaved runs.  Sensors: hub angle, hub velocity, tip "
           "position.", "",
-          "| loop | closed-loop states | s per run | steps | RHS evals | us per RHS | status |",
-          "|---|---|---|---|---|---|---|"]
+          "| loop | closed-loop states | s per run | steps | RHS evals | us per RHS | status "
+          "| fastest mode [1/s] | DP5 stability steps |",
+          "|---|---|---|---|---|---|---|---|---|"]
     for k, r in rows.items():
+        fm = r["fastest_mode"]
         md.append(f"| {k} | {r['n_states']} | {r['median']:.4f} | {r['steps']} | {r['rhs']} | "
-                  f"{r['us_per_rhs']:.2f} | {r['status']} |")
+                  f"{r['us_per_rhs']:.2f} | {r['status']} | {fm[0]:.4g} {fm[1]:+.4g}j | "
+                  f"{r['dp5_stability_steps']:.0f} |")
     md += ["", "| ratio of medians | value |", "|---|---|"]
     md += [f"| {k} | {v:.2f} |" for k, v in ratios.items()]
     md += ["", f"Longer runs ({2 * TF:g} s, once): status and accepted steps after t = {TF:g} s "
