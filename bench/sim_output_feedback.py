@@ -237,7 +237,20 @@ def main() -> int:
            "transient (the observer error excited by the step, through the fast observer "
            "poles, resolved at rtol 1e-8), a property of this closed loop, not of the "
            "kernel. The noisy loop's cost comes from resolving the noise at rtol 1e-8 (steps "
-           "do not cross its 5 ms sample times)."]
+           "do not cross its 5 ms sample times).", "",
+           "The ch7_nl3 pair (the loops of the fb.ch7.output_nl3 claims) is of another kind: "
+           "its observer (the series controller with integral action) has one fast real mode "
+           f"({rows['ch7_nl3_output']['fastest_mode'][0]:.4g} /s) and DP5 is stability-"
+           f"limited on it: {rows['ch7_nl3_output']['steps']} steps where the stability "
+           f"bound alone forces {rows['ch7_nl3_output']['dp5_stability_steps']:.0f}, "
+           f"against {rows['ch7_nl3_state']['steps']} for the state-feedback loop; the time "
+           f"ratio {ratios['ch7_nl3_output / ch7_nl3_state']:.1f} is "
+           f"{ratios['ch7_nl3_output per RHS / ch7_nl3_state per RHS']:.2f} per RHS (its "
+           "observer state map is dense) times the step ratio. Only an integrator stable on "
+           "that mode (linearly implicit / exponential in the controller's linear block) "
+           "would bring it near 2x; none is implemented. The other pairs' fastest modes are "
+           "the arm's deflection modes (|lambda| ~ 292 /s) in both loops: their extra steps "
+           "are accuracy steps, not stability steps."]
     write_results("sim_output_feedback", out, "\n".join(md) + "\n")
     print("\n".join(md))
     return 0
