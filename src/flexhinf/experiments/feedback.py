@@ -459,7 +459,7 @@ def _figure(ctx: RunContext) -> FigureOut:
 def _bar_figure(ctx: RunContext, results: dict[str, dict[str, Any]]) -> FigureOut:
     import matplotlib.pyplot as plt
 
-    fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 4))
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(12, 6))
     x = np.arange(len(results))
     nl_bars = [(o, tag) for o in NONLINEAR_ORDERS for tag in ("", "_noise")]
     nb = len(VARIANTS) + len(nl_bars)
@@ -489,9 +489,10 @@ def _bar_figure(ctx: RunContext, results: dict[str, dict[str, Any]]) -> FigureOu
     a1.set_ylabel("largest stable step [rad]")
     a2.set_ylabel(f"rms tip error, last window of a {ERROR_STEP:g} rad step [rad]")
     a2.set_yscale("log")
-    a1.legend(fontsize=7)
     a1.set_title("what measurement feedback costs")
     fig.tight_layout()
+    fig.subplots_adjust(bottom=0.34)
+    a1.legend(fontsize=7, loc="upper left", bbox_to_anchor=(0.0, -0.1), ncol=2)
     cap = float(_cfg(ctx, "ch5")["amp_max"])
     return FigureOut("fig_fb_max_step", fig, "Largest stable step and steady tip error, Ch. 5 "
                      "and Ch. 7 settings: full state vs hub angle + hub velocity + tip "
