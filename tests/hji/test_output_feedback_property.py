@@ -5,7 +5,7 @@ output-injection identity Q_x G = 2 gamma^2 h2' holds to round-off."""
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
 from flexhinf.exceptions import FlexhinfError
@@ -43,6 +43,9 @@ def test_residual_orders_two_state(seed, order):
 
 @settings(max_examples=10, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(seed=st.integers(0, 10_000), order=st.integers(1, 4))
+# a draw CI-style runs found: P_Q close to singular, gain coefficients up to 1e9; the identity
+# residual must be measured against the cancelling terms (flexhinf.hji.filter_hj.injection_gain)
+@example(seed=3, order=3)
 def test_residual_orders_two_state_nonaffine(seed, order):
     """The general (Isidori-Kang) filter equation: random two-state plants with terms of
     degree 2 and 3 in u and w; same law (lowest non-zero degree order + 2)."""

@@ -196,7 +196,9 @@ def injection_gain(*, n: int, order: int, gamma: float, p: list[NDArray[np.float
     block of ``gamma^2 h2~ - p' G~ / 2`` over the G~ blocks already known; by Euler's formula
     for homogeneous polynomials (``x . grad s = (d + 1) s``) one solution is
     ``G~_d = P_Q^-1 grad s / (d + 1)``, the choice used throughout.  Returns G~ and
-    the relative residual of the identity over degrees 1 .. order.
+    the residual of the identity over degrees 1 .. order, relative to the larger of
+    ``2 gamma^2 |h2~|`` and the terms of ``Q_x G~`` (``|Q_x| |G~|``, coefficient-wise), so
+    that round-off in a sum of large cancelling terms is not reported as an error.
     """
     k = order
     ny = h2.shape[0]
@@ -224,7 +226,22 @@ def injection_gain(*, n: int, order: int, gamma: float, p: list[NDArray[np.float
         hd = 2 * g2 * _block(h2, d, ny, n)
         ref = max(ref, float(np.max(np.abs(hd), initial=0.0)))
         idres = max(idres, float(np.max(np.abs(pG(d) - hd), initial=0.0)))
-    return gain, idres / max(ref, 1e-300)
+    # scale of the terms that cancel in p' G (|p|' |G|): with large higher-degree gains
+    # (P_Q close to singular) they exceed 2 gamma^2 |h2| by many orders of magnitude and
+    # the identity can only hold to round-off relative to them (componentwise backward
+    # error); measured against |h2| alone, round-off of 1e-16 looked like 1e-8 at order 3
+    # and 1e-3 at order 5 on a two-state draw (tests/hji/test_output_feedback_property.py)
+    pabs = [None if b is None else np.abs(b) for b in p]
+    scale = ref
+    for d in range(1, k + 1):
+        out = np.zeros((count(n, d), ny))
+        for e, Ge in enumerate(Gb):
+            a = d - e
+            pa = pabs[a] if 1 <= a < len(pabs) else None
+            if pa is not None:
+                block_contract(n, pa, a, np.abs(Ge), e, "i,ij->j", out=out)
+        scale = max(scale, float(np.max(out, initial=0.0)))
+    return gain, idres / max(scale, 1e-300)
 
 
 def _block(s: Series, d: int, ny: int, n: int) -> NDArray[np.float64]:
