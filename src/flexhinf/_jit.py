@@ -111,16 +111,22 @@ class LazyKernel:
         global _numpy_work
         if not self._paths_loaded:
             self._load_numpy_paths()
-        if self._numpy is not None and NUMPY_PATHS is not False and (
-                NUMPY_PATHS is True
-                or (_numpy_work < NUMPY_BUDGET and "numba" not in sys.modules)
-        ) and self._use(*args):  # type: ignore[misc]
+        if self._numpy is not None and numpy_paths_active() and self._use(*args):  # type: ignore[misc]
             _numpy_work += CALL_COST + (int(self._work(*args)) if self._work else 0)
             return self._numpy(*args)
         return self.dispatcher(*args)
 
     def __repr__(self) -> str:
         return f"<lazy numba kernel {self.py_func.__module__}.{self.py_func.__qualname__}>"
+
+
+def numpy_paths_active() -> bool:
+    """Whether a kernel call now takes its NumPy path (when it has one and its ``use``
+    predicate accepts the arguments): the rule of the module docstring.  Code that can
+    compute a batch of kernel results at once in NumPy uses it to stay consistent (to
+    the bit) with the per-call results."""
+    return NUMPY_PATHS is not False and (
+        NUMPY_PATHS is True or (_numpy_work < NUMPY_BUDGET and "numba" not in sys.modules))
 
 
 def njit(*args: Any, **options: Any) -> Any:

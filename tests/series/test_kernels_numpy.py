@@ -116,14 +116,92 @@ def test_eval_monomials():
 
 
 def test_dispatch_rule():
-    """Small calls take the NumPy path, large ones the compiled kernel."""
+    """Scatters take their NumPy path at every size (bit-identical to the loop); the
+    polynomial evaluation only below EVAL_MAX."""
     kern = K.scatter_add
     kern._load_numpy_paths()
-    small = (np.zeros((4, 1)), np.zeros(2, dtype=np.int64), np.ones((2, 1)))
-    big = (np.zeros((4, 1)), np.zeros(KN.SCATTER_MAX + 1, dtype=np.int64),
-           np.ones((KN.SCATTER_MAX + 1, 1)))
-    assert kern._use(*small) and not kern._use(*big)
+    big = (np.zeros((4, 1)), np.zeros(300_000, dtype=np.int64), np.ones((300_000, 1)))
+    assert kern._use(*big)
+    ev = K.eval_monomials
+    ev._load_numpy_paths()
+    X = np.zeros((KN.EVAL_MAX + 1, 1))
+    assert not ev._use(X, np.zeros((1, 1), dtype=np.int64), np.ones((1, 1)), np.empty((1, 1)))
     assert isinstance(kern, _jit.LazyKernel)
+
+
+def test_large_scatters_bit_identical():
+    """The NumPy scatters add in the loop's order: equal to the bit to the kernel's own
+    loop run as Python (2-D targets, column slices of a product table, complex values)."""
+    rng = np.random.default_rng(7)
+    table = product_table(6, 2, 3)  # (21, 56), into 252 monomials of degree 5
+    n_out = int(table.max()) + 1
+    for cplx in (False, True):
+        V = rng.standard_normal((table.shape[0], table.shape[1], 2))
+        out0 = rng.standard_normal((n_out, 2))
+        if cplx:
+            V = V + 1j * rng.standard_normal(V.shape)
+            out0 = out0 + 1j * rng.standard_normal(out0.shape)
+        a, b, _, _ = _both(K.scatter_table, KN.scatter_table,
+                           lambda out0=out0, V=V: (out0.copy(), table[:, 5:40], V[:, 5:40]))
+        assert np.array_equal(a[0], b[0])
+        idx = rng.integers(0, n_out, 5000)
+        vals = rng.standard_normal((5000, 2)) * (1 + 1j if cplx else 1)
+        a, b, _, _ = _both(K.scatter_add, KN.scatter_add,
+                           lambda out0=out0, idx=idx, vals=vals: (out0.copy(), idx, vals))
+        assert np.array_equal(a[0], b[0])
+
+
+@pytest.mark.parametrize("n,d", [(9, 5), (7, 6)])
+def test_large_block_paths(n, d, monkeypatch):
+    """Blocks above BLOCK_MAX (here lowered to 100): the per-chain products of
+    rotate_pairs and the per-level gathers of the triangular solve, against the kernels'
+    loops run as Python (reference) and against the small-block forms."""
+    rng = np.random.default_rng(n + d)
+    N = exponents(n, d).shape[0]
+    assert N > 100
+    sm = np.zeros((d + 1,) * 3, dtype=complex)
+    g = rng.standard_normal(4) + 1j * rng.standard_normal(4)
+    K.binary_form_matrices.py_func(*map(complex, g), d, sm)
+    block0 = rng.standard_normal((N, 1)) + 1j * rng.standard_normal((N, 1))
+    T = np.triu(rng.standard_normal((n, n)) + 1j * rng.standard_normal((n, n)))
+    T[np.diag_indices(n)] = -1.0 - rng.random(n) + 1j * rng.standard_normal(n)
+    T[0, n - 1] = 0.0
+    rhs = rng.standard_normal(N) + 1j * rng.standard_normal(N)
+    res = {}
+    for bmax in (10**9, 100):
+        monkeypatch.setattr(KN, "BLOCK_MAX", bmax)
+        for r in range(n - 1):
+            heads, sums = _heads(n, d, r)
+            a, b, _, _ = _both(K.rotate_pairs, KN.rotate_pairs,
+                               lambda heads=heads, sums=sums, r=r:
+                               (block0.copy(), heads, sums, down_table(n, d)[r], sm))
+            np.testing.assert_allclose(b[0], a[0], rtol=1e-13, atol=1e-14)
+        args = lambda: (exponents(n, d), term_table(n, d), T, rhs,  # noqa: E731
+                        np.zeros(N, dtype=complex))
+        a, b, m_ref, m_np = _both(K.lie_triangular_solve, KN.lie_triangular_solve, args)
+        np.testing.assert_allclose(b[-1], a[-1], rtol=1e-12, atol=1e-13)
+        assert m_np == pytest.approx(m_ref, rel=1e-14)
+        res[bmax] = b[-1]
+    np.testing.assert_allclose(res[100], res[10**9], rtol=1e-12, atol=1e-13)
+
+
+def test_rotation_matrices_stack_bit_identical():
+    """linsub.rotation_matrices (all rotations at once) equals the NumPy path of
+    binary_form_matrices rotation by rotation to the bit, for every truncation degree."""
+    from flexhinf.series.linsub import rotation_matrices
+
+    rng = np.random.default_rng(11)
+    G = rng.standard_normal((9, 2, 2)) + 1j * rng.standard_normal((9, 2, 2))
+    S = rotation_matrices(G, 7)
+    for k in range(9):
+        for smax in (3, 7):
+            o = np.zeros((smax + 1,) * 3, dtype=complex)
+            KN.binary_form_matrices(*map(complex, G[k].ravel()), smax, o)
+            assert np.array_equal(o, S[k, :smax + 1, :smax + 1, :smax + 1])
+    # and to rounding the kernel's recurrence (reference: its loop run as Python)
+    o = np.zeros((8, 8, 8), dtype=complex)
+    K.binary_form_matrices.py_func(*map(complex, G[0].ravel()), 7, o)
+    np.testing.assert_allclose(S[0], o, rtol=1e-13, atol=1e-14)
 
 
 def test_budget_rule(monkeypatch):

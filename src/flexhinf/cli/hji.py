@@ -16,7 +16,7 @@ from ._common import dump_json
 if TYPE_CHECKING:
     import numpy as np
 
-    from ..series import PolyMap
+    from ..series import PolyMap, Series
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -135,6 +135,15 @@ def _poly_text(pm: PolyMap, names: Sequence[str], label: Sequence[str],
     return lines
 
 
+def _nonzero_terms(series: Series) -> int:
+    """Number of non-zero coefficients (monomial x component) of a solution series: what
+    ``count_nonzero`` of its :meth:`~flexhinf.series.Series.to_monomials` coefficients
+    gives, counted on the blocks (no plain-data copy: 0.1 s for n = 18, V of degree 6)."""
+    import numpy as np
+
+    return sum(int(np.count_nonzero(np.real(b))) for b in series.blocks if b is not None)
+
+
 def run(args: argparse.Namespace) -> int:
     """Execute ``flexhinf hji``."""
     import numpy as np
@@ -169,7 +178,6 @@ def run(args: argparse.Namespace) -> int:
 
         return run_measured(args, spec, X)
     res = solve_hji(problem, gamma=args.gamma, order=args.order, force=args.force)
-    cm, dm, vm = res.control_map(), res.disturbance_map(), res.value_map()
     scale = spec.value_scale
     if args.export_c:
         from ..export import export_c, from_hji_result
@@ -198,18 +206,19 @@ def run(args: argparse.Namespace) -> int:
                         "min_eig_P": rc.min_eig_P, "message": rc.message},
             "closed_loop_eigs": res.closed_loop_eigs,
             "resonance_margin": res.resonance_margin,
-            "terms": {"value": int(np.count_nonzero(vm.coefficients)),
-                      "control": int(np.count_nonzero(cm.coefficients)),
-                      "disturbance": int(np.count_nonzero(dm.coefficients))},
+            "terms": {"value": _nonzero_terms(res.value),
+                      "control": _nonzero_terms(res.control),
+                      "disturbance": _nonzero_terms(res.disturbance)},
             "notes": spec.notes,
             "output": (None if not args.output else
                        {"file": str(args.output), "convention": convention}),
         }
         if X is not None:
-            out["eval"] = {"points": X, "value": scale * vm.batch(X)[:, 0],
-                           "control": cm.batch(X)}
+            out["eval"] = {"points": X, "value": scale * res.value_map().batch(X)[:, 0],
+                           "control": res.control_map().batch(X)}
         print(dump_json(out))
         return 0
+    cm, dm, vm = res.control_map(), res.disturbance_map(), res.value_map()
     names = res.state_names
     print(f"flexhinf hji: {problem.description or args.spec}")
     print(f"  states {list(names)}, controls {list(res.control_names)}, disturbances "

@@ -1,12 +1,19 @@
-"""NumPy paths of the kernels of :mod:`flexhinf.series._kernels` for small arguments.
+"""NumPy paths of the kernels of :mod:`flexhinf.series._kernels`.
 
-Each function computes what the compiled kernel of the same name computes (up to the
-order of floating-point additions) and is used for the calls its ``use`` predicate
-accepts (:meth:`flexhinf._jit.LazyKernel.numpy_path`): below those sizes NumPy is about as
-fast as the compiled loop and a process that solves a small problem never imports numba
-(1.3-2.5 s of CPU with the first cached kernel; see ``bench/startup.py``).
-``flexhinf._jit.NUMPY_PATHS = False`` sends every call to numba
-(``tests/series/test_kernels_numpy.py`` compares the two).
+Each function computes what the compiled kernel of the same name computes and is used for
+the calls its ``use`` predicate accepts (:meth:`flexhinf._jit.LazyKernel.numpy_path`), so
+that a process that solves a problem of moderate size never imports numba (1.3-2.5 s of
+CPU with the first cached kernel; see ``bench/startup.py``).
+
+* The scatters add in the kernels' order (index by index, each target starting from its
+  old value), so their results are **bit-identical** to the compiled loops; they run one
+  component at a time through ``np.add.at`` on 1-D arrays, NumPy's fast path (as fast as
+  the compiled loop; 2-D targets are 6-20x slower).
+* The substitution by plane rotations, the triangular solve and the polynomial evaluation
+  agree with the kernels to rounding (``tests/series/test_kernels_numpy.py``): they sum in
+  another order (BLAS products over chains, levels of the triangular order).
+
+``flexhinf._jit.NUMPY_PATHS = False`` sends every call to numba.
 """
 
 from __future__ import annotations
@@ -15,52 +22,101 @@ import numpy as np
 
 from . import _kernels as K
 
-#: largest number of scattered values (rows x columns) taken by the NumPy scatters
-SCATTER_MAX = 200_000
-#: largest monomial block (coefficients) of a substitution / triangular solve in NumPy
+#: largest monomial block (coefficients) of a substitution by rotations or a triangular
+#: solve taken by the small-block forms (a batched matmul; a per-entry dependency
+#: structure), which are those of earlier versions (same results to the bit); above: one
+#: BLAS product per chain length, the per-weight-level gathers of _lie_solve_pairs
 BLOCK_MAX = 8_000
 #: largest points x terms x variables of a NumPy polynomial evaluation
 EVAL_MAX = 2_000_000  # (a temporary of 16 MB)
+#: work charged to the budget of :mod:`flexhinf._jit` per element of a NumPy-path call:
+#: the time the NumPy path takes *more* than the compiled kernel, in units of about 67 ns
+#: (1 s / flexhinf._jit.NUMPY_BUDGET).  Calibrated on the benchmark machine (2 cores,
+#: shared) with kernel micro-benchmarks at n = 18, degrees 4-7, and checked on a whole
+#: solve: the warm n = 18, V degree 6 solve takes 1.24 s of CPU through the NumPy paths
+#: and 0.82 s compiled (0.42 s more, 6.3 million units; one BLAS thread, median of 3)
+#: and is charged about 10 million units.  Per element: the 1-D ``np.add.at`` scatters
+#: are as fast as the loop; a large-block rotation costs a few ns more per coefficient, a
+#: small-block (batched matmul) one about 30 ns; the triangular solve about 30 ns more per
+#: (monomial x variable) for large blocks, per (monomial x variable^2) for small ones;
+#: the chain tables about 15 ns per entry
+SCATTER_WEIGHT = 0.05
+ROTATE_WEIGHT = 0.05
+ROTATE_SMALL_WEIGHT = 0.5
+LIE_WEIGHT = 0.5
+CHAIN_WEIGHT = 0.25
+
+def _scatter(out: np.ndarray, idx: np.ndarray, vals: np.ndarray) -> None:
+    """out[idx[i], ...] += vals[i, ...] in index order, one component at a time: NumPy's
+    ``np.add.at`` is fast (as fast as the compiled loop, numpy >= 2) only for a 1-D target,
+    1-D indices and 1-D values, 6-20x slower for 2-D ones."""
+    idx = idx.reshape(-1)
+    M = idx.shape[0]
+    if out.ndim == 1:
+        np.add.at(out, idx, vals.reshape(-1))
+        return
+    o2 = out.reshape(out.shape[0], -1)
+    v2 = vals.reshape(M, -1)
+    for k in range(o2.shape[1]):
+        np.add.at(o2[:, k], idx, v2[:, k])
+    if not np.may_share_memory(o2, out):  # (reshape copied)
+        out[...] = o2.reshape(out.shape)
 
 
-@K.scatter_add.numpy_path(lambda out, idx, vals: vals.size <= SCATTER_MAX,
-                           lambda out, idx, vals: vals.size)
+def _always(*args) -> bool:
+    return True
+
+
+@K.scatter_add.numpy_path(_always, lambda out, idx, vals: SCATTER_WEIGHT * vals.size)
 def scatter_add(out, idx, vals):
     """out[idx[i], :] += vals[i, :]."""
-    np.add.at(out, idx, vals)
+    _scatter(out, idx, vals)
 
 
-@K.scatter_add_1d.numpy_path(lambda out, idx, vals: vals.size <= SCATTER_MAX,
-                              lambda out, idx, vals: vals.size)
+@K.scatter_add_1d.numpy_path(_always, lambda out, idx, vals: SCATTER_WEIGHT * vals.size)
 def scatter_add_1d(out, idx, vals):
     """out[idx[i]] += vals[i]."""
-    np.add.at(out, idx, vals)
+    _scatter(out, idx, vals)
 
 
-@K.scatter_table.numpy_path(lambda out, table, vals: vals.size <= SCATTER_MAX,
-                             lambda out, table, vals: vals.size)
+@K.scatter_table.numpy_path(_always, lambda out, table, vals: SCATTER_WEIGHT * vals.size)
 def scatter_table(out, table, vals):
     """out[table[s, t], k] += vals[s, t, k] (``vals`` may be a strided view)."""
-    np.add.at(out, table.reshape(-1), vals.reshape(-1, out.shape[1]))
+    _scatter(out, table.reshape(-1), vals.reshape(-1, out.shape[1]))
 
 
-@K.outer_scatter.numpy_path(lambda out, table, a, b: table.size <= SCATTER_MAX,
-                             lambda out, table, a, b: table.size)
+@K.outer_scatter.numpy_path(_always, lambda out, table, a, b: SCATTER_WEIGHT * table.size)
 def outer_scatter(out, table, a, b):
-    """out[table[s, t]] += a[s] * b[t]."""
-    np.add.at(out, table, np.multiply.outer(a, b))
+    """out[table[s, t]] += a[s] * b[t] (the kernel skips zero rows a[s] == 0: adding
+    0 * b[t] changes nothing unless b[t] is not finite, so the rows are dropped here too)."""
+    keep = a != 0
+    if not np.all(keep):
+        table, a = table[keep], a[keep]
+    _scatter(out, table.reshape(-1), np.multiply.outer(a, b).reshape(-1))
 
 
-@K.dot_scatter.numpy_path(lambda out, table, A, B: table.size <= SCATTER_MAX,
-                           lambda out, table, A, B: table.size * A.shape[1])
+@K.dot_scatter.numpy_path(_always,
+                          lambda out, table, A, B: SCATTER_WEIGHT * table.size * A.shape[1])
 def dot_scatter(out, table, A, B):
-    """out[table[s, t]] += sum_k A[s, k] * B[t, k]."""
-    np.add.at(out, table, A @ B.T)
+    """out[table[s, t]] += sum_k A[s, k] * B[t, k] (large tables: the products by einsum's
+    own loop, summed over k in order as the kernel does, not by BLAS)."""
+    prod = A @ B.T if table.size <= _DOT_BLAS_MAX else np.einsum("sk,tk->st", A, B)
+    _scatter(out, table.reshape(-1), prod.reshape(-1))
+
+
+#: largest table of dot_scatter whose products go through BLAS (as in earlier versions)
+_DOT_BLAS_MAX = 200_000
+
+
+@K.chain_table.numpy_path(_always, lambda prev, m1, par, var, out: CHAIN_WEIGHT * out.size)
+def chain_table(prev, m1, par, var, out):
+    """out[s, t] = m1[var[t], prev[s, par[t]]] (integers: identical to the kernel)."""
+    out[...] = m1[var[None, :], prev[:, par]]
 
 
 #: identity-keyed caches of index structures built from the (cached, read-only) monomial
 #: tables the kernels receive; an entry keeps its key arrays alive, so ids stay valid
-_CACHE_SIZE = 64
+_CACHE_SIZE = 1024  # chains: one entry per (n, degree, rotated pair)
 _chain_cache: dict[tuple, tuple] = {}
 _binary_cache: dict[int, tuple] = {}
 
@@ -98,11 +154,22 @@ def _chains(heads, sums, down_r):
     return groups
 
 
-@K.rotate_pairs.numpy_path(lambda block, heads, sums, down_r, smats: block.size <= BLOCK_MAX,
-                            lambda block, heads, sums, down_r, smats: block.size)
+@K.rotate_pairs.numpy_path(_always,
+                           lambda block, heads, sums, down_r, smats: block.size * (
+                               ROTATE_WEIGHT if block.shape[0] > BLOCK_MAX
+                               else ROTATE_SMALL_WEIGHT))
 def rotate_pairs(block, heads, sums, down_r, smats):
     """In-place substitution on the chains head, down(head), ... (see the kernel); the
-    chains of different heads are disjoint, so all chains of one length go at once."""
+    chains of different heads are disjoint, so all chains of one length go at once: one
+    batched matmul (small blocks) or, for one component and more than BLOCK_MAX
+    coefficients, one product ``(chains, s + 1) @ S'`` per chain length."""
+    if block.shape[0] > BLOCK_MAX and block.ndim == 2 and block.shape[1] == 1:
+        b1 = block[:, 0]
+        for s, idx in _chains(heads, sums, down_r):
+            # einsum's own loop, not BLAS (whose threads cost more than these small
+            # products compute, on a loaded machine many times more)
+            b1[idx] = np.einsum("cp,qp->cq", b1[idx], smats[s, :s + 1, :s + 1])
+        return
     for s, idx in _chains(heads, sums, down_r):
         block[idx] = np.matmul(smats[s, :s + 1, :s + 1], block[idx])
 
@@ -205,11 +272,90 @@ def _lie_structure(exps, term):
     return st
 
 
-@K.lie_triangular_solve.numpy_path(lambda exps, term, T, rhs, out: exps.shape[0] <= BLOCK_MAX,
-                                    lambda exps, term, T, rhs, out: exps.size * exps.shape[1])
+_gamma_cache: dict[tuple[int, int], tuple] = {}
+
+
+def _gamma_levels(n: int, d: int):
+    """For the large-block triangular solve: the degree-(d-1) monomials gamma sorted by
+    their weight ``w(gamma) = sum_t t gamma_t`` (stable), with their rows of
+    ``src, fac`` = :func:`~flexhinf.series.monomials.derivative_table` (``src[gamma, i]``
+    = rank of gamma + e_i, ``fac[gamma, i] = gamma_i + 1``) and the start of each weight.
+    """
+    hit = _gamma_cache.get((n, d))
+    if hit is not None:
+        return hit
+    from .monomials import derivative_table, exponents
+
+    src, fac = derivative_table(n, d)
+    wg = exponents(n, d - 1).astype(np.int64) @ np.arange(n)
+    order = np.argsort(wg, kind="stable")
+    starts = np.searchsorted(wg[order], np.arange(int(wg.max(initial=0)) + 2))
+    hit = (np.ascontiguousarray(src[order]), np.ascontiguousarray(fac[order]), starts)
+    if len(_gamma_cache) >= _CACHE_SIZE:
+        _gamma_cache.pop(next(iter(_gamma_cache)))
+    _gamma_cache[(n, d)] = hit
+    return hit
+
+
+def _lie_solve_pairs(exps, T, rhs, out) -> float:
+    """The triangular solve for large blocks, one weight level at a time, without a
+    per-entry structure.
+
+    With ``beta = gamma + e_j`` (gamma of degree d - 1) the coupling terms of the equation
+    of ``beta`` are ``sum_{i < j} (gamma_i + 1) T_ij c_(gamma + e_i)``.  For a fixed j the
+    map gamma -> gamma + e_j is one-to-one, so the terms of level ``L`` (the weight of
+    beta) with a given j are one gather ``c[src[G, :j]]`` over the gammas G of weight
+    ``L - j`` (a contiguous run of the weight-sorted gammas), a product with
+    ``fac[G, :j]`` and a matrix-vector product with ``T[:j, j]``, subtracted at the
+    distinct rows ``src[G, j]``.  Everything gathered has a smaller weight than L, so it is
+    final.  About (n - 1) d levels times n - 1 values of j, each a handful of NumPy calls
+    on the 4 million (gamma, i < j) pairs of degree 6 in 18 variables in all.
+    """
+    N, n = exps.shape
+    ex = exps.astype(np.int64)
+    d = int(ex[0].sum()) if N else 0
+    weight = ex @ np.arange(n)
+    lam = ex @ np.diag(T)
+    acc = rhs.astype(out.dtype, copy=True)
+    order = np.argsort(weight, kind="stable")
+    wstart = np.searchsorted(weight[order], np.arange(int(weight.max(initial=0)) + 2))
+    if d >= 1 and n >= 2:
+        src, fac, gstart = _gamma_levels(n, d)
+        gmax = gstart.shape[0] - 2
+    for L in range(wstart.shape[0] - 1):
+        members = order[wstart[L]:wstart[L + 1]]
+        if members.size == 0:
+            continue
+        if d >= 1 and n >= 2:
+            for j in range(1, n):
+                u = L - j
+                if u < 0:
+                    break
+                if u > gmax:
+                    continue
+                g0, g1 = gstart[u], gstart[u + 1]
+                if g0 == g1:
+                    continue
+                # (einsum's own loop: a BLAS matrix-vector product per call costs more
+                # in thread start-up than it computes, 100x more on a loaded machine)
+                acc[src[g0:g1, j]] -= np.einsum("gi,gi,i->g", out[src[g0:g1, :j]],
+                                                fac[g0:g1, :j], T[:j, j])
+        out[members] = acc[members] / lam[members]
+    return float(np.min(np.abs(lam))) if lam.size else np.inf
+
+
+@K.lie_triangular_solve.numpy_path(_always,
+                                   lambda exps, term, T, rhs, out: exps.size * (
+                                       LIE_WEIGHT * (1 if exps.shape[0] > BLOCK_MAX
+                                                     else exps.shape[1])))
 def lie_triangular_solve(exps, term, T, rhs, out):
     """Solve grad(V) . (T y) = rhs on one degree, T upper triangular (see the kernel),
-    one level of the weight sum_t t beta_t at a time; returns min |lambda_beta|."""
+    one level of the weight sum_t t beta_t at a time; returns min |lambda_beta|.
+
+    Blocks of up to BLOCK_MAX monomials use a per-entry dependency structure (the sums
+    of a level in ``np.add.at`` order); larger ones :func:`_lie_solve_pairs`."""
+    if exps.shape[0] > BLOCK_MAX:
+        return _lie_solve_pairs(exps, T, rhs, out)
     ex, levels = _lie_structure(exps, term)
     lam = ex @ np.diag(T)
     for members, rows, gs, fac, pi, pj in levels:

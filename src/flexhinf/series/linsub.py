@@ -12,11 +12,12 @@ substitution matrix or ``d n^(d+1)`` for the Kronecker (tensor) form.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from functools import cache
 
 import numpy as np
 
+from .._jit import numpy_paths_active
 from . import _kernels as K
 from .monomials import down_table, exponents, float_exponents
 
@@ -28,6 +29,9 @@ class RotationPlan:
     n: int
     rotations: tuple[tuple[int, np.ndarray], ...]
     diag: np.ndarray
+    #: (adjoint, degree) -> the binary-form matrices of every rotation (see
+    #: :func:`rotation_matrices`), filled on first use
+    _smats: dict = field(default_factory=dict, compare=False, repr=False)
 
 
 def givens_plan(Z: np.ndarray, *, tol: float = 0.0) -> RotationPlan:
@@ -59,13 +63,80 @@ def _heads(n: int, d: int, r: int) -> tuple[np.ndarray, np.ndarray]:
     return sel, s
 
 
-def _rotation_matrices(G: np.ndarray, d: int) -> np.ndarray:
-    """The binary-form matrices of one 2x2 rotation ``G`` up to degree ``d``, by the
-    kernel's recurrence (:func:`flexhinf.series._kernels.binary_form_matrices`)."""
-    smats = np.zeros((d + 1, d + 1, d + 1), dtype=complex)
-    K.binary_form_matrices(complex(G[0, 0]), complex(G[0, 1]), complex(G[1, 0]),
-                           complex(G[1, 1]), d, smats)
-    return smats
+def _binary_terms(smax: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """For out[s, q, p] = sum_j P1[s - p, j] P2[p, q - j]: flat target / factor indices
+    (in the order of :func:`flexhinf.series._kernels_numpy.binary_form_matrices`)."""
+    tgt, a, b = [], [], []
+    D = smax + 1
+    for s in range(D):
+        for p in range(s + 1):
+            for j in range(s - p + 1):
+                for i in range(p + 1):  # i = q - j
+                    tgt.append((s * D + (j + i)) * D + p)
+                    a.append((s - p) * D + j)
+                    b.append(p * D + i)
+    return np.array(tgt), np.array(a), np.array(b)
+
+
+def rotation_matrices(Gs: np.ndarray, smax: int) -> np.ndarray:
+    """The binary-form matrices of R 2x2 matrices ``Gs`` (R, 2, 2) up to degree ``smax``:
+    ``out[k, s, q, p]`` = coefficient of ``x^(s-q) y^q`` in ``(g00 x + g01 y)^(s-p)
+    (g10 x + g11 y)^p`` for ``G = Gs[k]``.
+
+    All R at once, with the arithmetic of the NumPy path of
+    :func:`flexhinf.series._kernels.binary_form_matrices` element by element (the powers of
+    the two linear forms by repeated multiplication, then the products of their
+    coefficients summed in the same order), so each ``out[k]`` is bit-identical to that
+    function's result for ``Gs[k]``; ``out[k, s]`` does not depend on ``smax``.
+    """
+    G = np.asarray(Gs, dtype=complex)
+    R = G.shape[0]
+    D = smax + 1
+    P1 = np.zeros((R, D, D), dtype=complex)  # P1[k, e, j]: y^j in (g00 + g01 y)^e
+    P2 = np.zeros((R, D, D), dtype=complex)
+    P1[:, 0, 0] = P2[:, 0, 0] = 1.0
+    g00, g01 = G[:, 0, 0, None], G[:, 0, 1, None]
+    g10, g11 = G[:, 1, 0, None], G[:, 1, 1, None]
+    for e in range(1, D):
+        P1[:, e, :] = P1[:, e - 1] * g00
+        P1[:, e, 1:] += P1[:, e - 1, :-1] * g01
+        P2[:, e, :] = P2[:, e - 1] * g10
+        P2[:, e, 1:] += P2[:, e - 1, :-1] * g11
+    tgt, a, b = _binary_terms(smax)
+    vals = P1.reshape(R, -1)[:, a] * P2.reshape(R, -1)[:, b]  # (R, terms)
+    res = np.zeros(R * D**3, dtype=complex)
+    np.add.at(res, (np.arange(R)[:, None] * D**3 + tgt[None, :]).reshape(-1),
+              vals.reshape(-1))
+    res = res.reshape(R, D, D, D)
+    out = np.zeros((R, D, D, D), dtype=complex)
+    for s in range(D):
+        out[:, s, :s + 1, :s + 1] = res[:, s, :s + 1, :s + 1]
+    return out
+
+
+def _plan_matrices(plan: RotationPlan, d: int, adjoint: bool) -> np.ndarray:
+    """The binary-form matrices of the plan's rotations (``G^H`` for the adjoint) up to
+    degree d, cached on the plan per degree.
+
+    While the kernels take their NumPy paths (:func:`flexhinf._jit.numpy_paths_active`)
+    all at once by :func:`rotation_matrices` (bit-identical to the per-rotation NumPy
+    path; one call instead of one per rotation), otherwise one kernel call per rotation
+    (compiled: its own recurrence, whose rounding differs)."""
+    key = (adjoint, d)
+    hit = plan._smats.get(key)
+    if hit is None:
+        Gs = np.array([G.conj().T if adjoint else G for _, G in plan.rotations],
+                      dtype=complex).reshape(-1, 2, 2)
+        if numpy_paths_active() and d <= 16:
+            hit = rotation_matrices(Gs, d)
+        else:
+            hit = np.zeros((Gs.shape[0], d + 1, d + 1, d + 1), dtype=complex)
+            for k in range(Gs.shape[0]):
+                K.binary_form_matrices(complex(Gs[k, 0, 0]), complex(Gs[k, 0, 1]),
+                                       complex(Gs[k, 1, 0]), complex(Gs[k, 1, 1]), d,
+                                       hit[k])
+        plan._smats[key] = hit
+    return hit
 
 
 def _apply_rotation(block: np.ndarray, n: int, d: int, r: int, smats: np.ndarray) -> None:
@@ -101,14 +172,15 @@ def substitute(block: np.ndarray, n: int, d: int, plan: RotationPlan, *,
         M = plan_matrix(plan)
         M = M.conj().T if adjoint else M
         return (M.T @ work).reshape(shp)
+    smats = _plan_matrices(plan, d, adjoint)
     if not adjoint:
-        for r, G in plan.rotations:
-            _apply_rotation(work, n, d, r, _rotation_matrices(G, d))
+        for k, (r, _) in enumerate(plan.rotations):
+            _apply_rotation(work, n, d, r, smats[k])
         _apply_diag(work, n, d, plan.diag)
     else:
         _apply_diag(work, n, d, plan.diag.conj())
-        for r, G in reversed(plan.rotations):
-            _apply_rotation(work, n, d, r, _rotation_matrices(G.conj().T, d))
+        for k in range(len(plan.rotations) - 1, -1, -1):
+            _apply_rotation(work, n, d, plan.rotations[k][0], smats[k])
     return work.reshape(shp)
 
 

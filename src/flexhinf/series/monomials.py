@@ -23,6 +23,7 @@ All tables are cached (product tables under a byte budget, see :func:`set_table_
 
 from __future__ import annotations
 
+import sys
 import threading
 from collections import OrderedDict
 from functools import cache
@@ -149,7 +150,12 @@ def _build_table(n: int, a: int, b: int, memo: dict) -> NDArray[np.int32]:
 
 #: product tables with at least this many entries (and a >= 2) are built by
 #: :func:`_chain_build` (the recursion's memo of sub-tables peaks at several times the table)
+#: when numba is loaded (its compiled gather is 5-10x faster than NumPy's) ...
 CHAIN_MIN_ENTRIES = 1 << 22
+#: ... and otherwise from this size on (below it the recursion, NumPy block copies, is
+#: 1.6-9x faster than the chain through NumPy gathers and does not need numba: 0.1 s
+#: against 0.23 s for the (2, 5) table in 18 variables, 4.5 million entries)
+CHAIN_MIN_ENTRIES_NUMPY = 1 << 25
 
 
 def _chain_build(n: int, a: int, b: int) -> NDArray[np.int32]:
@@ -184,7 +190,9 @@ class _TableCache:
             if t is not None:
                 self.data.move_to_end(key)
                 return t
-        if a >= 2 and n >= 2 and count(n, a) * count(n, b) >= CHAIN_MIN_ENTRIES:
+        entries = count(n, a) * count(n, b)
+        if a >= 2 and n >= 2 and entries >= (CHAIN_MIN_ENTRIES if "numba" in sys.modules
+                                             else CHAIN_MIN_ENTRIES_NUMPY):
             t = _chain_build(n, a, b)
         else:
             t = _build_table(n, a, b, {})
