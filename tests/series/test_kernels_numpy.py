@@ -84,6 +84,7 @@ def test_binary_forms_and_rotation():
                            lambda block=block, heads=heads, sums=sums, r=r:
                            (block.copy(), heads, sums, down_table(n, d)[r], smats))
         np.testing.assert_allclose(b[0], a[0], rtol=1e-12, atol=1e-13)
+        assert np.array_equal(b[0], a[0])  # einsum sums in the loop's order
 
 
 @pytest.mark.parametrize("n,d", [(2, 3), (4, 4), (5, 3)])
@@ -175,7 +176,8 @@ def test_large_block_paths(n, d, monkeypatch):
             a, b, _, _ = _both(K.rotate_pairs, KN.rotate_pairs,
                                lambda heads=heads, sums=sums, r=r:
                                (block0.copy(), heads, sums, down_table(n, d)[r], sm))
-            np.testing.assert_allclose(b[0], a[0], rtol=1e-13, atol=1e-14)
+            # einsum sums in the loop's order: the same numbers
+            assert np.array_equal(b[0], a[0])
         args = lambda: (exponents(n, d), term_table(n, d), T, rhs,  # noqa: E731
                         np.zeros(N, dtype=complex))
         a, b, m_ref, m_np = _both(K.lie_triangular_solve, KN.lie_triangular_solve, args)

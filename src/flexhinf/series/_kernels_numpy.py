@@ -9,9 +9,11 @@ CPU with the first cached kernel; see ``bench/startup.py``).
   old value), so their results are **bit-identical** to the compiled loops; they run one
   component at a time through ``np.add.at`` on 1-D arrays, NumPy's fast path (as fast as
   the compiled loop; 2-D targets are 6-20x slower).
-* The substitution by plane rotations, the triangular solve and the polynomial evaluation
-  agree with the kernels to rounding (``tests/series/test_kernels_numpy.py``): they sum in
-  another order (BLAS products over chains, levels of the triangular order).
+* The substitution by plane rotations sums in the kernel's order (``einsum``'s own loop)
+  and gave the kernel's results to the bit in every test.
+* The triangular solve and the polynomial evaluation agree with the kernels to rounding
+  (``tests/series/test_kernels_numpy.py``): they sum in another order (levels of the
+  triangular order, BLAS products).
 
 ``flexhinf._jit.NUMPY_PATHS = False`` sends every call to numba.
 """
@@ -22,10 +24,9 @@ import numpy as np
 
 from . import _kernels as K
 
-#: largest monomial block (coefficients) of a substitution by rotations or a triangular
-#: solve taken by the small-block forms (a batched matmul; a per-entry dependency
-#: structure), which are those of earlier versions (same results to the bit); above: one
-#: BLAS product per chain length, the per-weight-level gathers of _lie_solve_pairs
+#: largest monomial block (coefficients) of a triangular solve taken by the small-block
+#: form (a per-entry dependency structure), that of earlier versions (same results to
+#: the bit); above: the per-weight-level gathers of _lie_solve_pairs
 BLOCK_MAX = 8_000
 #: largest points x terms x variables of a NumPy polynomial evaluation
 EVAL_MAX = 2_000_000  # (a temporary of 16 MB)
@@ -36,13 +37,11 @@ EVAL_MAX = 2_000_000  # (a temporary of 16 MB)
 #: solve: the warm n = 18, V degree 6 solve takes 1.24 s of CPU through the NumPy paths
 #: and 0.82 s compiled (0.42 s more, 6.3 million units; one BLAS thread, median of 3)
 #: and is charged about 10 million units.  Per element: the 1-D ``np.add.at`` scatters
-#: are as fast as the loop; a large-block rotation costs a few ns more per coefficient, a
-#: small-block (batched matmul) one about 30 ns; the triangular solve about 30 ns more per
+#: are as fast as the loop; a rotation costs a few ns more per coefficient; the triangular solve about 30 ns more per
 #: (monomial x variable) for large blocks, per (monomial x variable^2) for small ones;
 #: the chain tables about 15 ns per entry
 SCATTER_WEIGHT = 0.05
-ROTATE_WEIGHT = 0.05
-ROTATE_SMALL_WEIGHT = 0.5
+ROTATE_WEIGHT = 0.1
 LIE_WEIGHT = 0.5
 CHAIN_WEIGHT = 0.25
 
@@ -155,23 +154,26 @@ def _chains(heads, sums, down_r):
 
 
 @K.rotate_pairs.numpy_path(_always,
-                           lambda block, heads, sums, down_r, smats: block.size * (
-                               ROTATE_WEIGHT if block.shape[0] > BLOCK_MAX
-                               else ROTATE_SMALL_WEIGHT))
+                           lambda block, heads, sums, down_r, smats: ROTATE_WEIGHT * block.size)
 def rotate_pairs(block, heads, sums, down_r, smats):
     """In-place substitution on the chains head, down(head), ... (see the kernel); the
-    chains of different heads are disjoint, so all chains of one length go at once: one
-    batched matmul (small blocks) or, for one component and more than BLOCK_MAX
-    coefficients, one product ``(chains, s + 1) @ S'`` per chain length."""
-    if block.shape[0] > BLOCK_MAX and block.ndim == 2 and block.shape[1] == 1:
+    chains of different heads are disjoint, so all chains of one length go at once, one
+    ``einsum`` per chain length.
+
+    einsum's own loop sums ``smats[s, q, p] * block[idx[p]]`` over p in order, as the
+    kernel does: the results equal the compiled kernel's to the bit (checked in
+    ``tests/series/test_kernels_numpy.py``), and it is 2-4x faster than the batched matmul
+    of earlier versions (whose BLAS products differed from the kernel by up to 1e-12) and
+    than a BLAS product per chain length (whose threads cost more than these small products
+    compute, on a loaded machine many times more).
+    """
+    if block.ndim == 2 and block.shape[1] == 1:
         b1 = block[:, 0]
         for s, idx in _chains(heads, sums, down_r):
-            # einsum's own loop, not BLAS (whose threads cost more than these small
-            # products compute, on a loaded machine many times more)
             b1[idx] = np.einsum("cp,qp->cq", b1[idx], smats[s, :s + 1, :s + 1])
         return
     for s, idx in _chains(heads, sums, down_r):
-        block[idx] = np.matmul(smats[s, :s + 1, :s + 1], block[idx])
+        block[idx] = np.einsum("cpk,qp->cqk", block[idx], smats[s, :s + 1, :s + 1])
 
 
 def _binary_terms(smax: int):

@@ -63,6 +63,7 @@ def _heads(n: int, d: int, r: int) -> tuple[np.ndarray, np.ndarray]:
     return sel, s
 
 
+@cache
 def _binary_terms(smax: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """For out[s, q, p] = sum_j P1[s - p, j] P2[p, q - j]: flat target / factor indices
     (in the order of :func:`flexhinf.series._kernels_numpy.binary_form_matrices`)."""
@@ -92,6 +93,8 @@ def rotation_matrices(Gs: np.ndarray, smax: int) -> np.ndarray:
     G = np.asarray(Gs, dtype=complex)
     R = G.shape[0]
     D = smax + 1
+    if R == 0:
+        return np.zeros((0, D, D, D), dtype=complex)
     P1 = np.zeros((R, D, D), dtype=complex)  # P1[k, e, j]: y^j in (g00 + g01 y)^e
     P2 = np.zeros((R, D, D), dtype=complex)
     P1[:, 0, 0] = P2[:, 0, 0] = 1.0

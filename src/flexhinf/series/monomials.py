@@ -174,6 +174,32 @@ def _chain_build(n: int, a: int, b: int) -> NDArray[np.int32]:
     return T
 
 
+#: sub-tables of the recursion of :func:`_build_table` kept between top-level builds (the
+#: tables of one solve share most of their sub-tables in fewer variables), up to
+#: SUB_MEMO_ENTRIES entries each and SUB_MEMO_BYTES in all (then the memo starts afresh)
+SUB_MEMO_ENTRIES = 1 << 18
+SUB_MEMO_BYTES = 64 * 2**20
+
+
+class _BoundedMemo(dict):
+    """The persistent memo: keeps only small tables, forgets everything when full."""
+
+    nbytes = 0
+
+    def __setitem__(self, key: tuple[int, int, int], value: NDArray[np.int32]) -> None:
+        if value.size > SUB_MEMO_ENTRIES:
+            return
+        self.nbytes += value.nbytes
+        if self.nbytes > SUB_MEMO_BYTES:
+            self.clear()
+            self.nbytes = value.nbytes
+        super().__setitem__(key, value)
+
+
+_MEMO = _BoundedMemo()
+_MEMO_LOCK = threading.Lock()
+
+
 class _TableCache:
     """LRU cache of product tables with a byte budget (thread-safe)."""
 
@@ -194,6 +220,11 @@ class _TableCache:
         if a >= 2 and n >= 2 and entries >= (CHAIN_MIN_ENTRIES if "numba" in sys.modules
                                              else CHAIN_MIN_ENTRIES_NUMPY):
             t = _chain_build(n, a, b)
+        elif _MEMO_LOCK.acquire(blocking=False):  # the shared memo is not thread-safe
+            try:
+                t = _build_table(n, a, b, _MEMO)
+            finally:
+                _MEMO_LOCK.release()
         else:
             t = _build_table(n, a, b, {})
         t.setflags(write=False)
