@@ -34,12 +34,13 @@ EVAL_MAX = 2_000_000  # (a temporary of 16 MB)
 #: the time the NumPy path takes *more* than the compiled kernel, in units of about 67 ns
 #: (1 s / flexhinf._jit.NUMPY_BUDGET).  Calibrated on the benchmark machine (2 cores,
 #: shared) with kernel micro-benchmarks at n = 18, degrees 4-7, and checked on a whole
-#: solve: the warm n = 18, V degree 6 solve takes 1.24 s of CPU through the NumPy paths
-#: and 0.82 s compiled (0.42 s more, 6.3 million units; one BLAS thread, median of 3)
-#: and is charged about 10 million units.  Per element: the 1-D ``np.add.at`` scatters
-#: are as fast as the loop; a rotation costs a few ns more per coefficient; the triangular solve about 30 ns more per
-#: (monomial x variable) for large blocks, per (monomial x variable^2) for small ones;
-#: the chain tables about 15 ns per entry
+#: solve: the warm n = 18, V degree 6 solve took 1.24-1.32 s of CPU through the NumPy
+#: paths and 0.82-0.94 s compiled (0.38-0.42 s more, about 6 million units; one BLAS
+#: thread, medians of 3, two runs) and is charged 10.6 million units.  Per element: the
+#: 1-D ``np.add.at`` scatters are as fast as the loop; a rotation costs a few ns more per
+#: coefficient; the triangular solve about 30 ns more per (monomial x variable) for
+#: large blocks, per (monomial x variable^2) for small ones; the chain tables about 15 ns
+#: per entry
 SCATTER_WEIGHT = 0.05
 ROTATE_WEIGHT = 0.1
 LIE_WEIGHT = 0.5
