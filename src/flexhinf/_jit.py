@@ -12,17 +12,20 @@ import numba (a small HJI problem solves without it).  The NumPy paths of the ke
 module ``pkg.mod`` live in the module ``pkg.mod_numpy`` (imported with the first call of
 one of them), so kernel modules hold only kernels.
 
-When to stop taking the NumPy paths is a rent-or-buy decision: a NumPy path is 2-4x slower
-per call than the compiled loop, but compiling costs a fixed price once per process
+When to stop taking the NumPy paths is a rent-or-buy decision: a NumPy path is up to a
+few times slower per call than the compiled loop (the scatters are as fast, the
+triangular solve 3x slower), but compiling costs a fixed price once per process
 (importing numba, which also imports SciPy, and loading the first kernel from the cache,
 which sets up numba's typing context: 1.3-2.5 s of CPU on the benchmark machine).  So a
-process takes the NumPy paths (small calls only) until the work done in them reaches
-:data:`NUMPY_BUDGET` -- below that fixed price -- and the compiled kernels from then on,
-or as soon as numba is imported anyway (by a large call or a simulation).  A process
-therefore pays at most about twice the better of the two choices (the classic ski-rental
-bound): a one-shot small solve never imports numba, a long loop of small solves runs
-compiled after its first second or so.  The work is counted in elements, not timed, so
-which path a call takes does not depend on the machine's load.  Results agree to rounding
+process takes the NumPy paths until the *extra* work done in them -- what each call costs
+beyond the compiled kernel, estimated per kernel by its ``work`` function -- reaches
+:data:`NUMPY_BUDGET` (about 1 s, below that fixed price), and the compiled kernels from
+then on, or as soon as numba is imported anyway (by a simulation).  A process therefore
+pays at most about twice the better of the two choices (the classic ski-rental bound): a
+one-shot solve up to n = 18 with V of degree 6 never imports numba, a long loop of solves
+runs compiled after its first second or so of extra work.  The work is counted in
+elements, not timed, so which path a call takes does not depend on the machine's load.
+Results agree to rounding, most of them to the bit
 (``tests/series/test_kernels_numpy.py``).
 
 Limitation: a lazy kernel is a Python object, not a numba dispatcher, so other compiled
@@ -43,10 +46,11 @@ from typing import Any
 #: "auto" (default): the rule below; True: every call a NumPy path accepts takes it;
 #: False: every call goes to numba (tests and benchmarks compare the two)
 NUMPY_PATHS: bool | str = "auto"
-#: work (in element-equivalents, see :meth:`LazyKernel.numpy_path`) a process may do in
-#: NumPy paths before it switches to the compiled kernels: about 1 s of NumPy time on the
-#: benchmark machine, below the price of importing numba and loading the first cached
-#: kernel there (1.3-2.5 s of CPU measured beside 0.2 s for NumPy alone)
+#: extra work (in element-equivalents of about 67 ns, see :meth:`LazyKernel.numpy_path`
+#: and the weights of :mod:`flexhinf.series._kernels_numpy`) a process may do in NumPy
+#: paths before it switches to the compiled kernels: about 1 s on the benchmark machine,
+#: below the price of importing numba and loading its cached kernels there (1.3-2.5 s of
+#: CPU measured beside 0.2 s for NumPy alone)
 NUMPY_BUDGET = 15_000_000
 #: element-equivalents charged per NumPy-path call (its fixed overhead)
 CALL_COST = 2_000
@@ -74,8 +78,9 @@ class LazyKernel:
     def numpy_path(self, use: Callable[..., bool], work: Callable[..., int] | None = None
                    ) -> Callable[[Callable[..., Any]], Callable[..., Any]]:
         """Decorator: register ``impl`` (same signature and results as the kernel) for the
-        calls where ``use(*args)`` is true; ``work(*args)`` is the number of elements it
-        touches (charged to :data:`NUMPY_BUDGET` with :data:`CALL_COST` per call)."""
+        calls where ``use(*args)`` is true; ``work(*args)`` is what the call costs beyond
+        the compiled kernel, in element-equivalents (charged to :data:`NUMPY_BUDGET` with
+        :data:`CALL_COST` per call)."""
         def register(impl: Callable[..., Any]) -> Callable[..., Any]:
             self._numpy, self._use, self._work = impl, use, work
             return impl

@@ -13,6 +13,7 @@ import json
 import pkgutil
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -173,3 +174,45 @@ def test_unknown_attribute_is_attribute_error():
     with pytest.raises(AttributeError, match="no attribute 'solve_hjb'"):
         flexhinf.hji.solve_hjb  # noqa: B018
     assert "solve_hji" in dir(flexhinf.hji)
+
+
+def test_hji_large_npz_solves_without_numba(tmp_path):
+    """A problem that used to need the compiled kernels (bench/hji.py's random problem,
+    n = 12, V degree 6: 2.1 million element-equivalents of NumPy-path work, below
+    flexhinf._jit.NUMPY_BUDGET) runs through the NumPy paths of every kernel, including
+    the large-block ones, and never imports numba or SciPy; its V and u* equal those of
+    the same solve with every kernel compiled to rounding (reference: the numba kernels,
+    flexhinf._jit.NUMPY_PATHS = False, in a second process)."""
+    sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "bench"))
+    try:
+        from hji import random_problem
+    finally:
+        sys.path.pop(0)
+    n = 12
+    A, F, B = random_problem(n, seed=0)
+    spec = tmp_path / "p.npz"
+    np.savez(spec, A=A, F2=F[0], F3=F[1], B=B, Q=np.eye(n), R=np.eye(1))
+    code = ("import json, sys, numpy as np\nimport flexhinf._jit as J\n"
+            "J.NUMPY_PATHS = {mode}\n"
+            "from flexhinf.hji.spec import read_spec\n"
+            "from flexhinf.hji.solver import solve_hji\n"
+            f"r = solve_hji(read_spec({str(spec)!r}).problem, gamma=None, order=5)\n"
+            "assert r.status == 'ok' and r.residual.lowest_degree == 7, r.residual\n"
+            "np.savez(sys.argv[1], *[r.value.block(d) for d in range(2, 7)],"
+            " *[r.control.block(d) for d in range(1, 6)])\n"
+            "print('HEAVY', json.dumps(sorted(m for m in ('numba', 'scipy')"
+            " if m in sys.modules)))")
+    heavy = {}
+    for mode in ("'auto'", "False"):
+        out = subprocess.run([sys.executable, "-c", code.format(mode=mode),
+                              str(tmp_path / f"{mode.strip(chr(39))}.npz")],
+                             capture_output=True, text=True, timeout=600)
+        assert out.returncode == 0, out.stderr
+        line = next(ln for ln in out.stdout.splitlines() if ln.startswith("HEAVY"))
+        heavy[mode] = json.loads(line.split(" ", 1)[1])
+    assert heavy["'auto'"] == [], heavy
+    assert "numba" in heavy["False"]
+    a, b = np.load(tmp_path / "auto.npz"), np.load(tmp_path / "False.npz")
+    for k in a.files:
+        scale = np.max(np.abs(b[k]))
+        np.testing.assert_allclose(a[k], b[k], rtol=0, atol=1e-12 * scale)
