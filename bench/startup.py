@@ -354,13 +354,18 @@ def markdown(rep: dict, versions: dict) -> str:
         f"{env['load_average_at_start']} at start, {env['load_average_at_end']} at end)  ",
         f"Python {env['python']}; " + ", ".join(f"{k} {v}" for k, v in env["packages"].items()),
         "",
-        f"Median of {rep['repeat']} whole processes each (warm caches; before / after "
-        f"interleaved).  'before' = revision {rep['before_revision']}, 'after' = this "
-        f"checkout.  CPU = user + system of the process (less load-sensitive than wall).  "
-        f"Both trees byte-compiled first (as installed).  The first row is the floor of "
+        (f"Median of {rep['repeat']} whole processes each (warm caches; before / after "
+         f"interleaved).  'before' = revision {rep['before_revision']}, 'after' = this "
+         f"checkout.  " if has_before else
+         f"Median of {rep['repeat']} whole processes each (warm caches), this checkout "
+         f"only.  ")
+        + f"CPU = user + system of the process (less load-sensitive than wall).  "
+        f"{'Both trees' if has_before else 'The tree is'} byte-compiled first (as "
+        f"installed).  The first row is the floor of "
         f"the machine: a process that only imports NumPy.  "
-        f"PPR: {rep['ppr_source']}; blank = not quoted in the issue.  'before' ran "
-        f"{'every case' if rep['before_cases'] == 'all' else '--help and the PPR cases'}.",
+        f"PPR: {rep['ppr_source']}; blank = not quoted in the issue."
+        + ("  'before' ran " + ("every case" if rep["before_cases"] == "all"
+                                 else "--help and the PPR cases") + "." if has_before else ""),
         "",
     ]
     hdr = "| case | PPR whole process [s] |"
