@@ -183,11 +183,17 @@ def test_hji_large_npz_solves_without_numba(tmp_path):
     the large-block ones, and never imports numba or SciPy; its V and u* equal those of
     the same solve with every kernel compiled to rounding (reference: the numba kernels,
     flexhinf._jit.NUMPY_PATHS = False, in a second process)."""
-    sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "bench"))
+    import importlib.util
+
+    path = Path(__file__).resolve().parents[2] / "bench" / "hji.py"
+    spec_ = importlib.util.spec_from_file_location("_bench_hji_problems", path)
+    bench = importlib.util.module_from_spec(spec_)
+    sys.path.insert(0, str(path.parent))  # (bench/hji.py imports bench/_common.py)
     try:
-        from hji import random_problem
+        spec_.loader.exec_module(bench)
     finally:
         sys.path.pop(0)
+    random_problem = bench.random_problem
     n = 12
     A, F, B = random_problem(n, seed=0)
     spec = tmp_path / "p.npz"
