@@ -119,10 +119,10 @@ mark("read the .npz spec")
 res = solve_hji(loaded.problem, gamma=args.gamma, order=args.order)
 mark("solve_hji (first call)")
 from flexhinf.cli._common import dump_json
-vm, cm = res.value_map(), res.control_map()
+terms = sum(int(np.count_nonzero(np.real(b))) for s in (res.value, res.control)
+            for b in s.blocks if b is not None)  # as flexhinf.cli.hji counts them
 text = dump_json({"residual": res.residual.to_dict(), "timings": res.timings,
-                  "eigs": res.closed_loop_eigs, "terms": int(np.count_nonzero(vm.coefficients))
-                  + int(np.count_nonzero(cm.coefficients))})
+                  "eigs": res.closed_loop_eigs, "terms": terms})
 mark("JSON summary")
 numba_loaded = "numba" in sys.modules
 res2 = solve_hji(loaded.problem, gamma=args.gamma, order=args.order)
@@ -198,8 +198,11 @@ def phases(args: argparse.Namespace) -> int:
                "notes": ("stages of one instrumented whole process (the cli's own steps, "
                          "timed one after the other), medians over the runs after one "
                          "warm-up; 'solve_hji again' is a second solve in the same process "
-                         "(first minus second = one-time costs: numba import and cache "
-                         "loading, index tables); CPU includes BLAS threads")}
+                         "(first minus second = one-time costs: index tables, numba import "
+                         "and cache loading if the first solve needed them -- but when the "
+                         "first solve used up the NumPy-path budget of flexhinf._jit, the "
+                         "second one runs compiled and pays numba's import itself); CPU "
+                         "includes BLAS threads")}
     write_results("startup_phases", payload, phases_markdown(payload))
     return 0
 
