@@ -178,7 +178,7 @@ def test_unknown_attribute_is_attribute_error():
 
 def test_hji_large_npz_solves_without_numba(tmp_path):
     """A problem that used to need the compiled kernels (bench/hji.py's random problem,
-    n = 12, V degree 6: 2.1 million element-equivalents of NumPy-path work, below
+    n = 12, V degree 6: 1.7 million element-equivalents of NumPy-path work, below
     flexhinf._jit.NUMPY_BUDGET) runs through the NumPy paths of every kernel, including
     the large-block ones, and never imports numba or SciPy; its V and u* equal those of
     the same solve with every kernel compiled to rounding (reference: the numba kernels,

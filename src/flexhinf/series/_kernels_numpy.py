@@ -26,8 +26,13 @@ from . import _kernels as K
 
 #: largest monomial block (coefficients) of a triangular solve taken by the small-block
 #: form (a per-entry dependency structure), that of earlier versions (same results to
-#: the bit); above: the per-weight-level gathers of _lie_solve_pairs
-BLOCK_MAX = 8_000
+#: the bit); above: the per-weight-level gathers of _lie_solve_pairs, faster for a
+#: first call from a few hundred monomials on (CPU of structure + solve against the
+#: pairs form, one BLAS thread: 6.6 / 4.0 ms at n = 8, degree 5 (792 monomials);
+#: 43 / 12 ms at n = 12, degree 5; 85 / 20 ms at n = 18, degree 4); the structure is
+#: cached, so repeated solves of one size favour it (1.1 against 3.9 ms at n = 8,
+#: degree 5), but those switch to the compiled kernel after the budget anyway
+BLOCK_MAX = 500
 #: largest points x terms x variables of a NumPy polynomial evaluation
 EVAL_MAX = 2_000_000  # (a temporary of 16 MB)
 #: work charged to the budget of :mod:`flexhinf._jit` per element of a NumPy-path call:
@@ -36,7 +41,7 @@ EVAL_MAX = 2_000_000  # (a temporary of 16 MB)
 #: shared) with kernel micro-benchmarks at n = 18, degrees 4-7, and checked on a whole
 #: solve: the warm n = 18, V degree 6 solve took 1.24-1.32 s of CPU through the NumPy
 #: paths and 0.82-0.94 s compiled (0.38-0.42 s more, about 6 million units; one BLAS
-#: thread, medians of 3, two runs) and is charged 10.6 million units.  Per element: the
+#: thread, medians of 3, two runs) and is charged 9.5 million units.  Per element: the
 #: 1-D ``np.add.at`` scatters are as fast as the loop; a rotation costs a few ns more per
 #: coefficient; the triangular solve about 30 ns more per (monomial x variable) for
 #: large blocks, per (monomial x variable^2) for small ones; the chain tables about 15 ns
