@@ -119,10 +119,10 @@ mark("read the .npz spec")
 res = solve_hji(loaded.problem, gamma=args.gamma, order=args.order)
 mark("solve_hji (first call)")
 from flexhinf.cli._common import dump_json
-vm, cm = res.value_map(), res.control_map()
+terms = sum(int(np.count_nonzero(np.real(b))) for s in (res.value, res.control)
+            for b in s.blocks if b is not None)  # as flexhinf.cli.hji counts them
 text = dump_json({"residual": res.residual.to_dict(), "timings": res.timings,
-                  "eigs": res.closed_loop_eigs, "terms": int(np.count_nonzero(vm.coefficients))
-                  + int(np.count_nonzero(cm.coefficients))})
+                  "eigs": res.closed_loop_eigs, "terms": terms})
 mark("JSON summary")
 numba_loaded = "numba" in sys.modules
 res2 = solve_hji(loaded.problem, gamma=args.gamma, order=args.order)
@@ -198,8 +198,11 @@ def phases(args: argparse.Namespace) -> int:
                "notes": ("stages of one instrumented whole process (the cli's own steps, "
                          "timed one after the other), medians over the runs after one "
                          "warm-up; 'solve_hji again' is a second solve in the same process "
-                         "(first minus second = one-time costs: numba import and cache "
-                         "loading, index tables); CPU includes BLAS threads")}
+                         "(first minus second = one-time costs: index tables, numba import "
+                         "and cache loading if the first solve needed them -- but when the "
+                         "first solve used up the NumPy-path budget of flexhinf._jit, the "
+                         "second one runs compiled and pays numba's import itself); CPU "
+                         "includes BLAS threads")}
     write_results("startup_phases", payload, phases_markdown(payload))
     return 0
 
@@ -354,13 +357,18 @@ def markdown(rep: dict, versions: dict) -> str:
         f"{env['load_average_at_start']} at start, {env['load_average_at_end']} at end)  ",
         f"Python {env['python']}; " + ", ".join(f"{k} {v}" for k, v in env["packages"].items()),
         "",
-        f"Median of {rep['repeat']} whole processes each (warm caches; before / after "
-        f"interleaved).  'before' = revision {rep['before_revision']}, 'after' = this "
-        f"checkout.  CPU = user + system of the process (less load-sensitive than wall).  "
-        f"Both trees byte-compiled first (as installed).  The first row is the floor of "
+        (f"Median of {rep['repeat']} whole processes each (warm caches; before / after "
+         f"interleaved).  'before' = revision {rep['before_revision']}, 'after' = this "
+         f"checkout.  " if has_before else
+         f"Median of {rep['repeat']} whole processes each (warm caches), this checkout "
+         f"only.  ")
+        + f"CPU = user + system of the process (less load-sensitive than wall).  "
+        f"{'Both trees' if has_before else 'The tree is'} byte-compiled first (as "
+        f"installed).  The first row is the floor of "
         f"the machine: a process that only imports NumPy.  "
-        f"PPR: {rep['ppr_source']}; blank = not quoted in the issue.  'before' ran "
-        f"{'every case' if rep['before_cases'] == 'all' else '--help and the PPR cases'}.",
+        f"PPR: {rep['ppr_source']}; blank = not quoted in the issue."
+        + ("  'before' ran " + ("every case" if rep["before_cases"] == "all"
+                                 else "--help and the PPR cases") + "." if has_before else ""),
         "",
     ]
     hdr = "| case | PPR whole process [s] |"
