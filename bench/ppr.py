@@ -234,6 +234,10 @@ def main() -> int:  # noqa: C901 - one linear script
                     help="also run the cases that issue 13 quotes above the cap")
     ap.add_argument("--quick", action="store_true", help="n = 4, 8; degree 4, 5")
     ap.add_argument("--points", type=int, default=5, help="evaluation points per case")
+    ap.add_argument("--cases", default="",
+                    help="only these cases, e.g. '18:5,12:6' (n:degree); default: the grid")
+    ap.add_argument("--name", default="",
+                    help="result file name (default ppr, or ppr_quick with --quick)")
     ap.add_argument("--again", default="",
                     help="comma-separated n of cases to time a second time at the end "
                          "(e.g. '4,8')")
@@ -278,10 +282,13 @@ def main() -> int:  # noqa: C901 - one linear script
     import scipy.io as sio
 
     ns, degs = ((4, 8), (4, 5)) if args.quick else ((4, 8, 12, 18), (4, 5, 6))
+    grid = [(n, d) for n in ns for d in degs]
+    if args.cases:
+        grid = [(int(c.split(":")[0]), int(c.split(":")[1])) for c in args.cases.split(",")]
     rows = []
     timed_specs: dict[tuple[int, int], tuple[list[str], list[str], int]] = {}
-    for n in ns:
-        for deg in degs:
+    for n, deg in grid:
+        if True:
             A, F, B = random_problem(n, seed=0)
             spec = work / f"n{n}_d{deg}.mat"
             sio.savemat(spec, {"A": A, "F2": F[0], "F3": F[1], "B": B, "Q": np.eye(n),
@@ -338,15 +345,24 @@ def main() -> int:  # noqa: C901 - one linear script
             row["eval_points"] = X.tolist()
             # timed, interleaved whole processes
             reps = args.repeat
+            single = pr is not None and pr[0] > args.long and args.long_repeat == 0
             if pr is not None and pr[0] > args.long:
-                reps = args.long_repeat
+                reps = max(args.long_repeat, 1)
             if pr is None:
-                reps = args.long_repeat  # flexhinf alone
+                reps = max(args.long_repeat, 1)  # flexhinf alone
             if pr is not None and pr[0] < args.long:  # warm-up of the exact commands
                 run_once(pcmd, oenv, timeout=args.cap)
             run_once(qcmd, fenv)
             timed_specs[(n, deg)] = (pcmd, qcmd, reps)
-            rec = time_case(pcmd if pr is not None else None, qcmd, oenv, fenv, reps, args.cap)
+            rec = time_case(pcmd if pr is not None and not single else None, qcmd, oenv, fenv,
+                            reps, args.cap)
+            if single and pr is not None:  # --long-repeat 0: the untimed run is the timing
+                sol = float(sio.loadmat(ppr_mat)["solve_s"].ravel()[0])
+                rec.update(ppr_wall_median_s=pr[0], ppr_cpu_median_s=pr[1],
+                           ppr_solve_median_s=sol, ppr_single_run_with_output=True)
+                rec["wall_ratio_ppr_over_ours"] = pr[0] / rec["ours_wall_median_s"]
+                rec["cpu_ratio_ppr_over_ours"] = pr[1] / rec["ours_cpu_median_s"]
+                rec["solve_ratio_ppr_over_ours"] = sol / rec["ours_solve_median_s"]
             row.update(rec)
             row["ours_timings_s"] = ours_json["timings"]
             row["load_average_after_case"] = os.getloadavg()
@@ -382,7 +398,8 @@ def main() -> int:  # noqa: C901 - one linear script
                   "of the child (threads included); PPR in-process = tic/toc around ppr(); "
                   "ours in-process = HJIResult.timings (total includes the residual check, "
                   "which PPR does not do)")}
-    write_results("ppr_quick" if args.quick else "ppr", payload, markdown(payload))
+    write_results(args.name or ("ppr_quick" if args.quick else "ppr"), payload,
+                  markdown(payload))
     tmp.cleanup()
     return 0
 
@@ -481,7 +498,9 @@ def markdown(rep: dict) -> str:
             + f" | {_f(r['ours_wall_median_s'])} | {_f(r['ours_cpu_median_s'])} | "
             + (f"{ratio_w:.1f}x" if ratio_w else "") + " | "
             + f"{_f(r.get('ppr_solve_median_s'), 3)} | {_f(r['ours_solve_median_s'], 3)} | "
-            + (f"{ratio_s:.0f}x" if ratio_s else "") + f" | {issue} | {r['timed_runs']} |")
+            + (f"{ratio_s:.0f}x" if ratio_s else "") + f" | {issue} | {r['timed_runs']}"
+            + (" (PPR: its one untimed run, incl. writing v, K)"
+               if r.get("ppr_single_run_with_output") else "") + " |")
     lines += ["", "flexhinf solve = `HJIResult.timings` total minus the residual check (PPR "
               "computes none); PPR solve = tic/toc around `ppr(...)` in the Octave process.",
               "", "## Agreement", "",
