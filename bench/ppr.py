@@ -477,7 +477,11 @@ def markdown(rep: dict) -> str:
         f"flexhinf: `{rep['flexhinf_command']}`", "",
         f"Problems: `bench/hji.py random_problem(n, seed=0)` (A, F2, F3, B; Q = I, R = 1), "
         f"V of degree d.  Median of {rep['repeat']} interleaved whole processes per case "
-        f"({rep['long_repeat']} when a PPR run takes more than {rep['long_s']:g} s); PPR "
+        + (f"({rep['long_repeat']} when a PPR run takes more than {rep['long_s']:g} s); "
+           if rep["long_repeat"] else
+           f"(when a PPR run takes more than {rep['long_s']:g} s: that single untimed PPR "
+           f"run, which also writes v, K, and one flexhinf run); ")
+        + f"PPR "
         f"runs are capped at {rep['cap_s']:g} s.  {rep['notes']}.", "",
         "## Whole processes and in-process solves (seconds, medians)", "",
         "| n | d | PPR wall | PPR CPU | flexhinf wall | flexhinf CPU | wall PPR / ours | "
