@@ -139,7 +139,7 @@ def test_quadratic_part_matches_scipy_care_in_both_conventions(tmp_path):
 
 
 def test_cli_eval_and_output_in_ppr_convention(tmp_path, capsys):
-    """PPR's own inputs (Q as Q(:), scalar r, QQR's N2) give flexhinf's problem; V is
+    """PPR's own inputs (Q as Q(:), scalar r, N2 for F2) give flexhinf's problem; V is
     halved (PPR's cost 1/2 int x'Qx + u'Ru), u is the same."""
     a = _problem_arrays(seed=4, m=2, r=1)
     n = 3
@@ -161,7 +161,8 @@ def test_cli_eval_and_output_in_ppr_convention(tmp_path, capsys):
     assert np.allclose(d1["eval"]["value"], 0.5 * np.array(d0["eval"]["value"]), rtol=1e-12)
     assert np.allclose(d1["eval"]["control"], d0["eval"]["control"], rtol=1e-12)
     # without --spec-convention ppr the Q(:) vector is refused with a hint
-    with pytest.raises(SpecError, match=r"Q must be a symmetric 3 x 3 matrix.*--convention ppr"):
+    with pytest.raises(SpecError,
+                       match=r"Q must be a symmetric 3 x 3 matrix.*--spec-convention ppr"):
         load_spec(ppr, variables={"F2": "N2"})
 
 
@@ -304,3 +305,21 @@ def test_monomial_output_of_a_ppr_spec_is_ppr_value(tmp_path):
     assert np.allclose(d1["value_coefficients"], 0.5 * d0["value_coefficients"], rtol=1e-14)
     assert np.allclose(d1["control_coefficients"], d0["control_coefficients"], rtol=1e-14)
     assert _scalar(d1["value_scale"]) == 0.5
+
+
+def test_qqr_names_in_the_default_convention_are_refused_with_the_var_hint(tmp_path):
+    """A QQR workspace (N2 for F2; its cost has no 1/2, docs/hji.md 4.2) read without --var
+    would be solved without its quadratic drift term: refused, naming the mapping."""
+    a = _problem_arrays(seed=7)
+    p = _mat(tmp_path, "qqr.mat", A=a["A"], B=a["B"], N2=a["F2"], Q=a["Q"], R=a["R"])
+    with pytest.raises(SpecError, match=r"'N2' looks like QQR's N\{2\}.*--var F2=N2"):
+        load_kronecker_file(p)
+    # with the mapping: the same problem as F2 given directly (from_kronecker, no file)
+    spec = load_kronecker_file(p, variables={"F2": "N2"})
+    ref = solve_hji(from_kronecker(a["A"], [a["F2"]], a["B"], Q=a["Q"], R=a["R"]),
+                    gamma=None, order=2)
+    res = solve_hji(spec.problem, gamma=None, order=2)
+    assert np.allclose(res.value.block(3), ref.value.block(3), rtol=1e-12, atol=1e-14)
+    # an Nk beside its Fk is just another ignored variable
+    p2 = _mat(tmp_path, "both.mat", A=a["A"], B=a["B"], F2=a["F2"], N2=a["F2"])
+    assert load_kronecker_file(p2).ignored == ("N2",)

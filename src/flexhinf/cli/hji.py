@@ -47,8 +47,9 @@ def register(sub: argparse._SubParsersAction) -> None:
                         "variable OTHER (repeatable), e.g. --var A=Amat")
     p.add_argument("--spec-convention", choices=("flexhinf", "ppr"), default="flexhinf",
                    help=".mat / .npz spec: 'flexhinf' (cost x'Qx + u'Ru - gamma^2|w|^2) or "
-                        "'ppr' (PPR / QQR: cost 1/2 (x'Qx + u'Ru), V halved; Q may be Q(:), "
-                        "R a scalar, N2, N3, ... for F2, F3, ...)")
+                        "'ppr' (PPR / NLbalancing: cost 1/2 (x'Qx + u'Ru), V halved; Q may be "
+                        "Q(:), R a scalar, N2, N3, ... for F2, F3, ...); QQR files (no 1/2) "
+                        "are 'flexhinf' with --var F2=N2 ...")
     p.add_argument("--output", metavar="FILE", default=None,
                    help="write the coefficients of V, u*, w* to FILE (.npz, .mat or .json)")
     p.add_argument("--convention", choices=("monomial", "kronecker"), default=None,

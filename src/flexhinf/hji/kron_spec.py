@@ -7,13 +7,18 @@ of one of two conventions:
 ``"flexhinf"`` (default)
     ``x'Qx + u'Ru - gamma^2 |w|^2`` (thesis 3.5); V is the value of that cost.
 ``"ppr"``
-    PPR / NLbalancing (Corbin & Kramer, ``ppr.m``) and QQR (Borggaard & Zietsman,
-    ``pqr.m``): ``J = 1/2 int x'Qx + u'Ru dt``.  The optimal feedback is the same; the
-    value is half of flexhinf's, ``V_ppr = V / 2`` (``value_scale = 0.5``).  PPR's own
-    input forms are accepted: ``Q`` as the vector ``q{2} = Q(:)`` (n^2 entries), ``R`` as
-    a scalar (``r * eye(m)``) and QQR's ``N2, N3, ...`` for ``F2, F3, ...``.  PPR's
-    bilinear input terms ``G1, G2, ...`` (``g{2}, g{3}, ...``) and state-dependent costs
-    ``q3, q4, ...`` are outside the problem class here and refused by name.
+    PPR / NLbalancing (Corbin & Kramer, ``ppr.m``): ``J = 1/2 int x'Qx + u'Ru dt``.  The
+    optimal feedback is the same; the value is half of flexhinf's, ``V_ppr = V / 2``
+    (``value_scale = 0.5``).  PPR's own input forms are accepted: ``Q`` as the vector
+    ``q{2} = Q(:)`` (n^2 entries), ``R`` as a scalar (``r * eye(m)``) and ``N2, N3, ...``
+    for ``F2, F3, ...``.  PPR's bilinear input terms ``G1, G2, ...`` (``g{2}, g{3}, ...``)
+    and state-dependent costs ``q3, q4, ...`` are outside the problem class here and
+    refused by name.
+
+QQR (Borggaard & Zietsman, ``pqr.m``) has PPR's dynamics with ``N2, N3, ...`` for ``F2,
+F3, ...`` but no 1/2 in its cost (docs/hji.md section 4.2): it is the default convention,
+read with ``--var F2=N2 --var F3=N3``; in the default convention a file holding ``Nk`` and
+no ``Fk`` is refused with that hint rather than solved without its drift terms.
 
 Variables are picked by name: everything else in the file is ignored and listed in
 :attr:`LoadedSpec.ignored` (never loaded).  ``variables`` maps our names to the file's
@@ -137,6 +142,17 @@ def load_kronecker_file(path: str | Path, *, variables: Mapping[str, str] | None
                             f"{theirs!r} (it holds {', '.join(sorted(present)) or 'none'})")
     # every name read was accepted by ours_of, so it maps to one of ours (never None)
     arrs = {_ours(ours_of, k): v for k, v in f.arrays.items()}
+    if convention == "flexhinf":  # QQR's N2, N3, ... would otherwise be dropped silently
+        for name in sorted(f.ignored):
+            if re.fullmatch(r"N[2-9]\d*", name) and "F" + name[1:] not in arrs \
+                    and name not in mapping.values():
+                k = name[1:]
+                raise SpecError(
+                    f"{p.name}: variable {name!r} looks like QQR's N{{{k}}} (the degree-{k} "
+                    f"drift term, flexhinf's F{k}) and would be ignored: read it with "
+                    f"--var F{k}={name} (QQR's cost x'Qx + u'Ru has no 1/2, so keep the "
+                    f"default --spec-convention flexhinf), or with --spec-convention ppr if "
+                    f"the file follows PPR's 1/2 convention")
     unsupported = {_ours(ours_of, k): c for k, c in f.unsupported.items()}
     used = {_ours(ours_of, k): k for k in (*f.arrays, *f.unsupported)}
     problem = problem_from_arrays(arrs, p.name, convention=convention,
@@ -279,7 +295,7 @@ def problem_from_arrays(arrs: Mapping[str, object], source: str, *,
     if Q.shape != (n, n) or not np.allclose(Q, Q.T, atol=1e-12 * max(1, np.abs(Q).max())):
         raise SpecError(f"{source}: {label('Q')} must be a symmetric {n} x {n} matrix, got "
                         f"shape {Q.shape}"
-                        + (" (PPR's vector Q(:) is read with --convention ppr)"
+                        + (" (PPR's vector Q(:) is read with --spec-convention ppr)"
                            if Q.size == n * n and 1 in Q.shape and convention != "ppr" else ""))
     if np.linalg.eigvalsh(0.5 * (Q + Q.T))[0] < -1e-10 * max(1.0, np.abs(Q).max()):
         raise SpecError(f"{source}: Q must be positive semi-definite")
