@@ -63,22 +63,6 @@ def _heads(n: int, d: int, r: int) -> tuple[np.ndarray, np.ndarray]:
     return sel, s
 
 
-@cache
-def _binary_terms(smax: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """For out[s, q, p] = sum_j P1[s - p, j] P2[p, q - j]: flat target / factor indices
-    (in the order of :func:`flexhinf.series._kernels_numpy.binary_form_matrices`)."""
-    tgt, a, b = [], [], []
-    D = smax + 1
-    for s in range(D):
-        for p in range(s + 1):
-            for j in range(s - p + 1):
-                for i in range(p + 1):  # i = q - j
-                    tgt.append((s * D + (j + i)) * D + p)
-                    a.append((s - p) * D + j)
-                    b.append(p * D + i)
-    return np.array(tgt), np.array(a), np.array(b)
-
-
 def rotation_matrices(Gs: np.ndarray, smax: int) -> np.ndarray:
     """The binary-form matrices of R 2x2 matrices ``Gs`` (R, 2, 2) up to degree ``smax``:
     ``out[k, s, q, p]`` = coefficient of ``x^(s-q) y^q`` in ``(g00 x + g01 y)^(s-p)
@@ -105,6 +89,8 @@ def rotation_matrices(Gs: np.ndarray, smax: int) -> np.ndarray:
         P1[:, e, 1:] += P1[:, e - 1, :-1] * g01
         P2[:, e, :] = P2[:, e - 1] * g10
         P2[:, e, 1:] += P2[:, e - 1, :-1] * g11
+    from ._kernels_numpy import _binary_terms  # the index lists of the NumPy path itself
+
     tgt, a, b = _binary_terms(smax)
     vals = P1.reshape(R, -1)[:, a] * P2.reshape(R, -1)[:, b]  # (R, terms)
     res = np.zeros(R * D**3, dtype=complex)
