@@ -380,6 +380,18 @@ def _evaluate(E: np.ndarray, C: np.ndarray, z: ArrayLike, n: int) -> NDArray[np.
 
 
 # ---------------------------------------------------------------------- constructors
+def _observer_residuals(oc: Any) -> dict[str, Any]:
+    """The residuals of an observer-based controller: those of its state-feedback HJI and
+    of its filter equation (with the injection-identity residual)."""
+    res = _residuals_hji(oc.state_feedback)
+    flt = oc.filter
+    res["filter_residual"] = {
+        "degrees": [int(d) for d in flt.residual_degrees],
+        "relative": [float(v) for v in flt.residual_relative],
+        "identity_residual": float(flt.identity_residual)}
+    return res
+
+
 def _residuals_hji(res: Any) -> dict:
     r = getattr(res, "residual", None)
     d: dict = {"status": str(getattr(res, "status", "")),
@@ -596,12 +608,7 @@ def from_observer(design: Any, *, settings: dict | None = None, description: str
     xnames = [f"xhat_{n}" for n in oc.state_names]
     xnames += [f"x_I{k + 1}" if k else "x_I" for k in range(ne - len(xnames))]
     names = tuple(_sensor_input_names(sens, gain)) + tuple(xnames)
-    res = _residuals_hji(oc.state_feedback)
-    flt = oc.filter
-    res["filter_residual"] = {
-        "degrees": [int(d) for d in flt.residual_degrees],
-        "relative": [float(v) for v in flt.residual_relative],
-        "identity_residual": float(flt.identity_residual)}
+    res = _observer_residuals(oc)
     res.update(observer_status=str(oc.status), coupling_ratio=float(oc.coupling.ratio),
                gamma_opt=float(design.gamma_opt), message=str(oc.message))
     arm = design.arm
@@ -653,12 +660,7 @@ def _from_spec_observer(oc: Any, *, description: str = "", settings: dict | None
     u_e = np.c_[np.zeros((He.shape[0], ny), np.int64), He]
     names = tuple(oc.measurement_names) + tuple(f"xi_{s}" for s in oc.state_names)
     sf = oc.state_feedback
-    res = _residuals_hji(sf)
-    flt = oc.filter
-    res["filter_residual"] = {
-        "degrees": [int(d) for d in flt.residual_degrees],
-        "relative": [float(v) for v in flt.residual_relative],
-        "identity_residual": float(flt.identity_residual)}
+    res = _observer_residuals(oc)
     res.update(observer_status=str(oc.status), coupling_ratio=float(oc.coupling.ratio),
                message=str(oc.message))
     desc = (f"observer-based nonlinear H-infinity controller (Isidori & Astolfi 1992) of "
