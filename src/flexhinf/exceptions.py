@@ -127,6 +127,11 @@ class SpecError(InputError, ValueError):
     """A system spec (TOML / .mat / .npz) is malformed or unsafe."""
 
 
+class MatFileError(InputError, ValueError):
+    """A MATLAB MAT-file is malformed, truncated, of an unsupported level (v4, v7.3) or
+    declares sizes beyond the reader's caps (:mod:`flexhinf.matv5`)."""
+
+
 class ProblemTooLargeError(InputError, ValueError):
     """The requested series order is too large for the problem size (memory cap)."""
 

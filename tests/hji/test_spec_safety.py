@@ -345,17 +345,39 @@ def test_npz_header_larger_than_member_is_refused(tmp_path):
         load_spec(p)
 
 
-def test_mat_declared_shape_checked_before_loading(tmp_path, monkeypatch):
-    """whosmat's declared shapes are checked against the cap before loadmat runs."""
+def _mat_element(name: str, dims: tuple[int, ...], data: bytes) -> bytes:
+    """An uncompressed miMATRIX of class double written by hand from the MAT-File Format
+    (MathWorks, matfile_format.pdf, "Level 5 MAT-File Format"): array flags (miUINT32),
+    dimensions (miINT32), name (miINT8), real part (miDOUBLE), each padded to 8 bytes."""
+    def el(t: int, b: bytes) -> bytes:
+        return struct.pack("<II", t, len(b)) + b + bytes(-len(b) % 8)
+    body = (el(6, struct.pack("<II", 6, 0)) + el(5, struct.pack(f"<{len(dims)}i", *dims))
+            + el(1, name.encode()) + el(9, data))
+    return struct.pack("<II", 14, len(body)) + body
+
+
+def _mat_file(*elements: bytes) -> bytes:
+    return b"MATLAB 5.0 MAT-file".ljust(116) + bytes(8) + struct.pack("<H", 0x0100) + b"IM" \
+        + b"".join(elements)
+
+
+@pytest.mark.parametrize("compressed", [False, True])
+def test_mat_declared_shape_checked_before_loading(tmp_path, monkeypatch, compressed):
+    """The declared shapes (headers) are checked against the cap before any data is read:
+    B declares (1, 2**25) and holds 8 bytes; the reader's data pass must not run."""
+    import flexhinf.matv5
+
+    b = _mat_element("B", (1, 2**25), bytes(8))
+    if compressed:
+        z = zlib.compress(b)
+        b = struct.pack("<II", 15, len(z)) + z
     p = tmp_path / "big.mat"
-    scipy.io.savemat(p, {"A": -np.eye(1), "B": np.ones((1, 1))})
-    monkeypatch.setattr(scipy.io, "whosmat",
-                        lambda path: [("A", (1, 1), "double"), ("B", (1, 2**25), "double")])
+    p.write_bytes(_mat_file(_mat_element("A", (1, 1), struct.pack("<d", -1.0)), b))
 
     def never(*a, **k):
-        raise AssertionError("loadmat must not run")
+        raise AssertionError("the data must not be read")
 
-    monkeypatch.setattr(scipy.io, "loadmat", never)
+    monkeypatch.setattr(flexhinf.matv5, "read_variables", never)
     with pytest.raises(SpecError, match=r"B declares shape \(1, 33554432\)"):
         load_spec(p)
 
@@ -385,8 +407,8 @@ def test_npz_duplicate_member_is_refused(tmp_path):
         load_spec(p)
 
 
-def test_mat_cap_with_real_whosmat(tmp_path, monkeypatch):
-    """The real whosmat path: with the per-array cap lowered to 10 elements a (2, 6) B is
+def test_mat_cap_with_real_listing(tmp_path, monkeypatch):
+    """The real listing path: with the per-array cap lowered to 10 elements a (2, 6) B is
     refused by name and declared shape (the cap is read at call time)."""
     import flexhinf.hji.spec_files as spec_files
 

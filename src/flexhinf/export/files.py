@@ -103,10 +103,10 @@ def save_controller(c: ControllerData, path: str | Path) -> Path:
     if suf == ".npz":
         np.savez(buf, meta=np.array(json.dumps(meta)), **arrays)  # type: ignore[arg-type]
     else:
-        from scipy.io import savemat
+        from ..matv5 import write_mat
 
         mat = {k: (v.astype(float) if v.size else np.zeros(v.shape)) for k, v in arrays.items()}
-        savemat(buf, {"meta": json.dumps(meta), **mat}, do_compression=True)
+        return write_atomic(path, write_mat({"meta": json.dumps(meta), **mat}))
     return write_atomic(path, buf.getvalue())
 
 
@@ -174,20 +174,21 @@ def _read_binary(raw: bytes, path: Path, suf: str) -> tuple[dict, dict]:
             with np.load(io.BytesIO(raw), allow_pickle=False) as z:
                 contents = {k: z[k] for k in z.files}
         else:
-            from scipy.io import loadmat
+            from ..matv5 import read_variables
 
-            contents = {k: v for k, v in loadmat(io.BytesIO(raw), mat_dtype=False,
-                                                 squeeze_me=False).items()
-                        if not k.startswith("__")}
+            contents = read_variables(raw, max_elements=MAX_ENTRIES, max_bytes=MAX_BYTES)
     except Exception as exc:  # any parse failure of untrusted data is a file error
         raise ControllerFileError(f"{path}: not a readable {suf} controller file "
                                   f"({type(exc).__name__}: {exc})") from None
     if "meta" not in contents:
         raise ControllerFileError(f"{path}: missing 'meta'")
     m = contents["meta"]
-    if m.dtype.kind != "U":
+    if isinstance(m, str):  # .mat: a char row vector
+        text = m
+    elif isinstance(m, np.ndarray) and m.dtype.kind == "U":
+        text = "".join(str(t) for t in m.reshape(-1))
+    else:
         raise ControllerFileError(f"{path}: 'meta' must be text")
-    text = "".join(str(t) for t in m.reshape(-1))
     try:
         meta = json.loads(text)
     except ValueError as exc:
@@ -208,6 +209,9 @@ def _read_binary(raw: bytes, path: Path, suf: str) -> tuple[dict, dict]:
         if k not in contents:
             raise ControllerFileError(f"{path}: missing array {k!r}")
         a = contents[k]
+        if not isinstance(a, np.ndarray) or a.dtype.kind not in "iuf":
+            kind = a.mclass if hasattr(a, "mclass") else type(a).__name__
+            raise ControllerFileError(f"{path}: {k!r} must be numeric, got {kind}")
         if a.dtype.kind not in "iuf":
             raise ControllerFileError(f"{path}: {k!r} must be numeric, got {a.dtype}")
         arrays[k] = np.asarray(a, dtype=float)

@@ -120,19 +120,10 @@ def _encode(data: dict[str, object], suffix: str) -> bytes:
         arrs = {k: (np.asarray(v) if not isinstance(v, list) else np.array(v, dtype=str))
                 for k, v in data.items()}
         np.savez(buf, **arrs)  # type: ignore[arg-type]  # numpy's stub: allow_pickle kw
-    else:
-        import scipy.io
+    else:  # names (lists of str) become MATLAB cell arrays of char
+        from ..matv5 import write_mat
 
-        mat: dict[str, object] = {}
-        for k, v in data.items():
-            if isinstance(v, list):  # names: a MATLAB cell array of char
-                cell = np.empty((1, len(v)), dtype=object)
-                for i, s in enumerate(v):
-                    cell[0, i] = s
-                mat[k] = cell
-            else:
-                mat[k] = v
-        scipy.io.savemat(buf, mat, do_compression=True)
+        return write_mat(data, compress=True)
     return buf.getvalue()
 
 

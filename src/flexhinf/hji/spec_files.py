@@ -8,8 +8,10 @@ Each reader returns plain data (a TOML mapping, or a dict of NumPy arrays) or ra
   header of each ``.npy`` member (shape, dtype) is read **before** its data; object dtypes
   are refused (nothing is unpickled), and the declared size must fit the caps below and
   the member's own declared length;
-* :func:`read_mat`: :func:`scipy.io.whosmat` (names, shapes, MATLAB classes from the
-  headers) first, then :func:`scipy.io.loadmat` only for numeric matrices within the caps.
+* :func:`read_mat`: :func:`flexhinf.matv5.list_variables` (names, shapes, MATLAB classes
+  from the headers; compressed variables inflated only as far as their headers) first,
+  then :func:`flexhinf.matv5.read_variables` only for numeric matrices within the caps
+  (NumPy and ``zlib`` only: SciPy is not imported).
 
 A 2 MB ``.npz`` that declares a 2 GiB array is thus refused in milliseconds instead of being
 decompressed.  See ``docs/security.md``.
@@ -32,7 +34,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..exceptions import SpecError
+from ..exceptions import MatFileError, SpecError
 
 #: largest spec / Kronecker file read [bytes]
 MAX_SPEC_BYTES = 256 * 2**20
@@ -152,13 +154,18 @@ def read_mat(p: Path) -> dict[str, np.ndarray]:
 
 
 def _read_mat(p: Path, wanted: Callable[[str], bool] | None) -> ArrayFile:
-    import scipy.io
+    from .. import matv5
 
     try:
-        info = scipy.io.whosmat(str(p))
-    except Exception as exc:  # noqa: BLE001 - a third-party parser of untrusted bytes
-        raise SpecError(f"{p.name}: cannot read MATLAB file: {type(exc).__name__}: "
-                        f"{exc}") from None
+        raw = p.read_bytes()
+    except OSError as exc:
+        raise SpecError(f"cannot read spec file {str(p)!r}: {exc.strerror or exc}") from None
+    # a variable's declared size [bytes] (complex doubles of the per-array cap, and headers)
+    max_bytes = 16 * MAX_ARRAY_ELEMENTS + 2**16
+    try:
+        info = matv5.list_variables(raw, max_bytes=max_bytes)
+    except MatFileError as exc:
+        raise SpecError(f"{p.name}: cannot read MATLAB file: {_detail(exc)}") from None
     if len(info) > MAX_ARRAYS:
         raise SpecError(f"{p.name}: {len(info)} variables; a Kronecker file holds at most "
                         f"{MAX_ARRAYS}")
@@ -168,26 +175,31 @@ def _read_mat(p: Path, wanted: Callable[[str], bool] | None) -> ArrayFile:
     ignored: list[str] = []
     unsupported: dict[str, str] = {}
     names: list[str] = []
-    for name, shape, cls in info:
-        if wanted is not None and not wanted(name):
-            ignored.append(name)
+    for v in info:
+        if wanted is not None and not wanted(v.name):
+            ignored.append(v.name)
             continue
-        if cls not in numeric:
-            unsupported[name] = cls
+        if v.mclass not in numeric:
+            unsupported[v.name] = v.mclass
             continue
-        shape = tuple(int(d) for d in shape)
-        total += math.prod(shape)
-        _check_size(p.name, name, shape, total)
-        names.append(name)
+        total += math.prod(v.shape)
+        _check_size(p.name, v.name, v.shape, total)
+        names.append(v.name)
     if not names:
         return ArrayFile({}, tuple(ignored), unsupported)
     try:
-        data = scipy.io.loadmat(str(p), variable_names=names)
-    except Exception as exc:  # noqa: BLE001 - a third-party parser of untrusted bytes
-        raise SpecError(f"{p.name}: cannot read MATLAB file: {type(exc).__name__}: "
-                        f"{exc}") from None
-    arrays = {k: v for k, v in data.items() if not k.startswith("__")}
+        data = matv5.read_variables(raw, names, max_elements=MAX_ARRAY_ELEMENTS,
+                                    max_bytes=max_bytes)
+    except MatFileError as exc:
+        raise SpecError(f"{p.name}: cannot read MATLAB file: {_detail(exc)}") from None
+    arrays = {k: v for k, v in data.items() if isinstance(v, np.ndarray)}
     return ArrayFile(arrays, tuple(ignored), unsupported)
+
+
+def _detail(exc: Exception) -> str:
+    """The message of a :class:`~flexhinf.exceptions.MatFileError` without its source."""
+    msg = str(exc)
+    return msg.split(": ", 1)[1] if msg.startswith("MAT-file: ") else msg
 
 
 def read_toml(p: Path) -> Mapping:
