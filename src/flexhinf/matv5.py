@@ -83,6 +83,8 @@ _CLASSES: dict[int, tuple[str, str]] = {
     13: ("uint32", "u4"), 14: ("int64", "i8"), 15: ("uint64", "u8"),
     16: ("function", ""), 17: ("opaque", "")}
 _CELL, _CHAR, _OPAQUE = 1, 4, 17
+#: bytes of a compressed variable inflated to read its header (flags, dimensions, name)
+_HEAD = 65536
 _NAME_RE = re.compile(r"^[A-Za-z][A-Za-z0-9_]{0,62}$")
 
 
@@ -328,9 +330,12 @@ def _inflate(f: _Reader, d: int, n: int, limit: int | None, max_bytes: int,
         more(need)
     except zlib.error as exc:
         raise f.fail(f"corrupt compressed element at byte {d - 8}: {exc}") from None
-    if len(out) < need:
+    if len(out) < need and not z.eof:
         raise f.fail(f"truncated compressed element at byte {d - 8}: {size} bytes declared, "
                      f"{len(out) - 8} inflated")
+    # a complete stream that inflates to less than its tag declares is accepted (Octave 7
+    # declares 4 bytes too many for a char matrix stored as a small element); its
+    # sub-elements are then checked against the bytes inflated
     return bytes(out)
 
 
@@ -347,7 +352,7 @@ def _elements(f: _Reader, max_bytes: int, header_only: bool
             break
         t, n, d, _ = f.tag(pos, end)
         if t == _MI_COMPRESSED:
-            raw = _inflate(f, d, n, 65536 if header_only else None, max_bytes,
+            raw = _inflate(f, d, n, _HEAD if header_only else None, max_bytes,
                            f"element at byte {pos}")
             sub = _Reader(raw, f.bo, f.where)
             (size,) = sub.u32.unpack_from(raw, 4)
@@ -449,13 +454,14 @@ def read_variables(source: bytes | str | os.PathLike[str], names: Collection[str
                          f"miMATRIX {_MI_MATRIX} or miCOMPRESSED {_MI_COMPRESSED})")
         r, s, e = f, d, d + n
         if t == _MI_COMPRESSED:
-            head = _Reader(_inflate(f, d, n, 65536, max_bytes, f"element at byte {pos}"),
+            head = _Reader(_inflate(f, d, n, _HEAD, max_bytes, f"element at byte {pos}"),
                            f.bo, where)
             (size,) = head.u32.unpack_from(head.data, 4)
             h = head.header(8, min(8 + size, len(head.data)))
-            r, s, e = head, 8, 8 + size
-            if (want is None or _name(h) in want) and len(head.data) < e:
+            r, s = head, 8
+            if (want is None or _name(h) in want) and 8 + size > _HEAD:
                 r = _Reader(_inflate(f, d, n, None, max_bytes, _name(h)), f.bo, where)
+            e = min(8 + size, len(r.data))
         else:
             if n + 8 > max_bytes:
                 raise f.fail(f"the element at byte {pos} declares {n} bytes; at most "
