@@ -233,15 +233,19 @@ class _Reader:
         if h.mclass == _CHAR:
             return self.chars(h, end, count, what)
         real, pos = self.numeric(h.data, end, count, what)
+        dtype = np.dtype(bool if h.logical else cls)
+        if h.complex and not h.logical:
+            dtype = np.dtype(np.complex64 if cls == "f4" else np.complex128)
+        out_arr = np.empty(h.shape, dtype)  # C order, native; one copy from column-major
         if h.logical:
-            arr: NDArray[np.generic] = real != 0
+            np.not_equal(real.reshape(h.shape, order="F"), 0, out=out_arr)
         elif h.complex:
             imag, _ = self.numeric(pos, end, count, what + " (imaginary part)")
-            arr = np.empty(count, np.complex64 if cls == "f4" else np.complex128)
-            arr.real, arr.imag = real, imag
+            out_arr.real = real.reshape(h.shape, order="F")
+            out_arr.imag = imag.reshape(h.shape, order="F")
         else:
-            arr = real.astype(np.dtype(cls))  # a native-order copy of the class's dtype
-        return np.ascontiguousarray(arr.reshape(h.shape, order="F"))
+            out_arr[...] = real.reshape(h.shape, order="F")
+        return out_arr
 
     def chars(self, h: _Header, end: int, count: int, what: str) -> MatValue:
         t, n, d, _ = self.tag(h.data, end)
@@ -299,44 +303,42 @@ def _file(data: bytes, where: str) -> _Reader:
 
 
 def _inflate(f: _Reader, d: int, n: int, limit: int | None, max_bytes: int,
-             what: str) -> bytes:
-    """The ``miMATRIX`` element inflated from the compressed data [d, d+n): only the first
-    ``limit`` bytes (a header) when ``limit`` is given; its declared size is checked against
-    ``max_bytes`` before more than its tag is inflated."""
+             what: str) -> tuple[bytes, int]:
+    """(data, declared size) of the ``miMATRIX`` inflated from the compressed element data
+    [d, d+n), without its 8-byte tag: only the first ``limit`` bytes (a header) when
+    ``limit`` is given.  The declared size is checked against ``max_bytes`` before more than
+    the tag is inflated."""
     z = zlib.decompressobj()
     try:
-        out = bytearray(z.decompress(f.data[d:d + n], 8))
-        tail = z.unconsumed_tail
-
-        def more(need: int) -> None:
-            nonlocal tail
-            while len(out) < need:
-                chunk = z.decompress(tail, need - len(out))
-                if not chunk and (not tail or tail == z.unconsumed_tail):
-                    break
-                out.extend(chunk)
-                tail = z.unconsumed_tail
-        more(8)
-        if len(out) < 8:
+        tag = z.decompress(f.data[d:d + n], 8)
+        while len(tag) < 8 and z.unconsumed_tail:
+            tag += z.decompress(z.unconsumed_tail, 8 - len(tag))
+        if len(tag) < 8:
             raise f.fail(f"truncated compressed element at byte {d - 8}")
-        t, size = struct.unpack_from(f.bo + "II", out)
+        t, size = struct.unpack_from(f.bo + "II", tag)
         if t != _MI_MATRIX:
             raise f.fail(f"the compressed element at byte {d - 8} holds type {t}, expected "
                          f"miMATRIX ({_MI_MATRIX})")
         if size + 8 > max_bytes:
             raise f.fail(f"{what}: the compressed element at byte {d - 8} declares {size} "
                          f"bytes; at most {max_bytes} are read")
-        need = 8 + size if limit is None else min(8 + size, limit)
-        more(need)
+        need = size if limit is None else min(size, limit)
+        parts = [z.decompress(z.unconsumed_tail, need)]  # one call inflates it all
+        got = len(parts[0])
+        while got < need and z.unconsumed_tail:
+            parts.append(z.decompress(z.unconsumed_tail, need - got))
+            if not parts[-1]:
+                break
+            got += len(parts[-1])
     except zlib.error as exc:
         raise f.fail(f"corrupt compressed element at byte {d - 8}: {exc}") from None
-    if len(out) < need and not z.eof:
+    if got < need and not z.eof:
         raise f.fail(f"truncated compressed element at byte {d - 8}: {size} bytes declared, "
-                     f"{len(out) - 8} inflated")
+                     f"{got} inflated")
     # a complete stream that inflates to less than its tag declares is accepted (Octave 7
     # declares 4 bytes too many for a char matrix stored as a small element); its
     # sub-elements are then checked against the bytes inflated
-    return bytes(out)
+    return (parts[0] if len(parts) == 1 else b"".join(parts)), size
 
 
 def _elements(f: _Reader, max_bytes: int, header_only: bool
@@ -352,11 +354,9 @@ def _elements(f: _Reader, max_bytes: int, header_only: bool
             break
         t, n, d, _ = f.tag(pos, end)
         if t == _MI_COMPRESSED:
-            raw = _inflate(f, d, n, _HEAD if header_only else None, max_bytes,
-                           f"element at byte {pos}")
-            sub = _Reader(raw, f.bo, f.where)
-            (size,) = sub.u32.unpack_from(raw, 4)
-            out.append((sub, 8, min(8 + size, len(raw))))
+            raw, size = _inflate(f, d, n, _HEAD if header_only else None, max_bytes,
+                                 f"element at byte {pos}")
+            out.append((_Reader(raw, f.bo, f.where), 0, min(size, len(raw))))
         elif t == _MI_MATRIX:
             if n + 8 > max_bytes:
                 raise f.fail(f"the element at byte {pos} declares {n} bytes; at most "
@@ -454,14 +454,12 @@ def read_variables(source: bytes | str | os.PathLike[str], names: Collection[str
                          f"miMATRIX {_MI_MATRIX} or miCOMPRESSED {_MI_COMPRESSED})")
         r, s, e = f, d, d + n
         if t == _MI_COMPRESSED:
-            head = _Reader(_inflate(f, d, n, _HEAD, max_bytes, f"element at byte {pos}"),
-                           f.bo, where)
-            (size,) = head.u32.unpack_from(head.data, 4)
-            h = head.header(8, min(8 + size, len(head.data)))
-            r, s = head, 8
-            if (want is None or _name(h) in want) and 8 + size > _HEAD:
-                r = _Reader(_inflate(f, d, n, None, max_bytes, _name(h)), f.bo, where)
-            e = min(8 + size, len(r.data))
+            raw, size = _inflate(f, d, n, _HEAD, max_bytes, f"element at byte {pos}")
+            r, s = _Reader(raw, f.bo, where), 0
+            h = r.header(0, min(size, len(raw)))
+            if (want is None or _name(h) in want) and size > _HEAD:
+                r = _Reader(_inflate(f, d, n, None, max_bytes, _name(h))[0], f.bo, where)
+            e = min(size, len(r.data))
         else:
             if n + 8 > max_bytes:
                 raise f.fail(f"the element at byte {pos} declares {n} bytes; at most "
