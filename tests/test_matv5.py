@@ -304,6 +304,23 @@ def test_caps_checked_before_allocation():
         matv5.read_variables(_file("<", _matrix("<", 1, (1, 1), b"c", el)))
 
 
+def test_long_headers_and_many_dimensions():
+    """A compressed variable whose header is longer than the first bytes inflated to read it
+    (a 5000-character name) is still listed and read; more than 64 dimensions (NumPy's
+    limit) is a clean error."""
+    long = _matrix("<", 6, (1, 1), b"", _el("<", 9, struct.pack("<d", 2.5)))
+    name = b"v" * 5000
+    long = long.replace(_small("<", 1, b""), _el("<", 1, name), 1)
+    long = struct.pack("<II", 14, len(long) - 8 + 0) + long[8:]
+    raw = _file("<", zlib_el("<", long))
+    assert [v.name for v in matv5.list_variables(raw)] == [name.decode()]
+    assert matv5.read_variables(raw)[name.decode()].tolist() == [[2.5]]
+    many = _matrix("<", 6, (1,) * 65, b"A", _el("<", 9, struct.pack("<d", 1.0)))
+    assert matv5.list_variables(_file("<", many))[0].shape == (1,) * 65
+    with pytest.raises(MatFileError, match="A has 65 dimensions; NumPy arrays have at most 64"):
+        matv5.read_variables(_file("<", zlib_el("<", many)))
+
+
 def test_corrupt_compressed_stream():
     body = GOODZ[136:]
     _raises(GOODZ[:136] + bytes(len(body)), "corrupt compressed element at byte 128")

@@ -83,8 +83,9 @@ _CLASSES: dict[int, tuple[str, str]] = {
     13: ("uint32", "u4"), 14: ("int64", "i8"), 15: ("uint64", "u8"),
     16: ("function", ""), 17: ("opaque", "")}
 _CELL, _CHAR, _OPAQUE = 1, 4, 17
-#: bytes of a compressed variable inflated to read its header (flags, dimensions, name)
-_HEAD = 65536
+#: bytes of a compressed variable first inflated to read its header (flags, dimensions,
+#: name: about 100 bytes); a longer header is read from the whole variable
+_HEAD = 4096
 _NAME_RE = re.compile(r"^[A-Za-z][A-Za-z0-9_]{0,62}$")
 
 
@@ -211,6 +212,9 @@ class _Reader:
         what = h.name or "(cell element)"
         if not cls and h.mclass not in (_CELL, _CHAR):
             return NotLoaded(name, h.shape)
+        if len(h.shape) > 64:
+            raise self.fail(f"{what} has {len(h.shape)} dimensions; NumPy arrays have at "
+                            f"most 64")
         count = math.prod(h.shape)
         if count > max_elements:
             raise self.fail(f"{what} declares shape {h.shape} ({count} elements); at most "
@@ -341,10 +345,26 @@ def _inflate(f: _Reader, d: int, n: int, limit: int | None, max_bytes: int,
     return (parts[0] if len(parts) == 1 else b"".join(parts)), size
 
 
-def _elements(f: _Reader, max_bytes: int, header_only: bool
+def _compressed_header(f: _Reader, d: int, n: int, max_bytes: int, pos: int
+                       ) -> tuple[_Reader, int, _Header]:
+    """(reader of the first inflated bytes, declared size, header) of the compressed element
+    at ``pos`` (data [d, d+n)); only its first :data:`_HEAD` bytes are inflated unless the
+    header is longer."""
+    raw, size = _inflate(f, d, n, _HEAD, max_bytes, f"element at byte {pos}")
+    r = _Reader(raw, f.bo, f.where)
+    try:
+        return r, size, r.header(0, min(size, len(raw)))
+    except MatFileError:
+        if len(raw) >= size:
+            raise
+    r = _Reader(_inflate(f, d, n, None, max_bytes, f"element at byte {pos}")[0], f.bo, f.where)
+    return r, size, r.header(0, min(size, len(r.data)))
+
+
+def _elements(f: _Reader, max_bytes: int
               ) -> list[tuple[_Reader, int, int]]:
     """(reader, start, end) of the ``miMATRIX`` data of each top-level element; compressed
-    elements are inflated (only their first 64 KiB when ``header_only``)."""
+    elements are inflated as far as their headers."""
     out: list[tuple[_Reader, int, int]] = []
     pos, end = 128, len(f.data)
     while pos < end:
@@ -354,9 +374,8 @@ def _elements(f: _Reader, max_bytes: int, header_only: bool
             break
         t, n, d, _ = f.tag(pos, end)
         if t == _MI_COMPRESSED:
-            raw, size = _inflate(f, d, n, _HEAD if header_only else None, max_bytes,
-                                 f"element at byte {pos}")
-            out.append((_Reader(raw, f.bo, f.where), 0, min(size, len(raw))))
+            r, size, _ = _compressed_header(f, d, n, max_bytes, pos)
+            out.append((r, 0, min(size, len(r.data))))
         elif t == _MI_MATRIX:
             if n + 8 > max_bytes:
                 raise f.fail(f"the element at byte {pos} declares {n} bytes; at most "
@@ -404,7 +423,7 @@ def list_variables(source: bytes | str | os.PathLike[str], *, max_bytes: int = D
     data, where = _source(source)
     f = _file(data, where)
     out = []
-    for r, s, e in _elements(f, max_bytes, header_only=True):
+    for r, s, e in _elements(f, max_bytes):
         h = r.header(s, e)
         cls = "logical" if h.logical else _CLASSES[h.mclass][0]
         out.append(MatVariable(_name(h), h.shape, cls, h.complex))
@@ -454,10 +473,9 @@ def read_variables(source: bytes | str | os.PathLike[str], names: Collection[str
                          f"miMATRIX {_MI_MATRIX} or miCOMPRESSED {_MI_COMPRESSED})")
         r, s, e = f, d, d + n
         if t == _MI_COMPRESSED:
-            raw, size = _inflate(f, d, n, _HEAD, max_bytes, f"element at byte {pos}")
-            r, s = _Reader(raw, f.bo, where), 0
-            h = r.header(0, min(size, len(raw)))
-            if (want is None or _name(h) in want) and size > _HEAD:
+            r, size, h = _compressed_header(f, d, n, max_bytes, pos)
+            s = 0
+            if (want is None or _name(h) in want) and len(r.data) < size:
                 r = _Reader(_inflate(f, d, n, None, max_bytes, _name(h))[0], f.bo, where)
             e = min(size, len(r.data))
         else:

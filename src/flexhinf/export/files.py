@@ -9,11 +9,12 @@ says so (a reader of format 1 refuses a format-2 file, naming its new keys).
 
 A file holds the arrays of :class:`~flexhinf.export.data.ControllerData` (``ARRAYS``) and its
 metadata (``META``): as JSON values in a ``.json`` file, and as one JSON text ``meta`` beside
-the arrays in ``.npz`` (read with ``allow_pickle=False``) and MATLAB ``.mat`` (SciPy
-``savemat`` / ``loadmat``, no objects).  Any other key is refused, nothing is evaluated, and
-every size is checked against ``n_meas``, ``n_states`` and the number of controls before the
-controller is built.  Files are written atomically (a temporary file in the target folder,
-then ``os.replace``), with the permissions the umask gives a new file.
+the arrays in ``.npz`` (read with ``allow_pickle=False``) and MATLAB ``.mat``
+(:mod:`flexhinf.matv5`: numeric arrays and one char ``meta``, no objects; no SciPy import).
+Any other key is refused, nothing is evaluated, and every size is checked against
+``n_meas``, ``n_states`` and the number of controls before the controller is built.  Files
+are written atomically (a temporary file in the target folder, then ``os.replace``), with
+the permissions the umask gives a new file.
 """
 
 from __future__ import annotations

@@ -23,13 +23,14 @@ TOML spec (thesis 4.5 example)::
     h2 = ["x"]                    # the state-feedback problem; see
     k21 = [[0, 1]]                # flexhinf.hji.measurement
 
-Kronecker file (``.mat`` via :func:`scipy.io.loadmat`, or ``.npz``): ``A`` (n, n),
+Kronecker file (``.mat`` via :mod:`flexhinf.matv5`, or ``.npz``): ``A`` (n, n),
 ``F2`` (n, n^2), ``F3`` (n, n^3), ..., ``B`` (n, m), ``Q`` (n, n), ``R`` (m, m); optional
 ``K`` (n, r) disturbance input (an extension of the MATLAB format).
 
 **Files are data.**  Before anything is allocated, the size of the file and the declared
 shape and type of every array are read from the headers (the ``numpy.lib.format`` header
-of each ``.npy`` member of an ``.npz`` zip, :func:`scipy.io.whosmat` for ``.mat``) and
+of each ``.npy`` member of an ``.npz`` zip, :func:`flexhinf.matv5.list_variables` for
+``.mat``) and
 checked against the caps of :mod:`flexhinf.hji.spec_files`; ``.npz`` members
 are never unpickled; text specs must be UTF-8 and at most ``MAX_SPEC_BYTES`` long.
 See ``docs/security.md``.

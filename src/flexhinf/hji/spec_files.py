@@ -144,7 +144,7 @@ def _read_npz(p: Path, wanted: Callable[[str], bool] | None) -> ArrayFile:
 
 
 def read_mat(p: Path) -> dict[str, np.ndarray]:
-    """Variables of a ``.mat`` file, shapes and classes checked (``whosmat``) first."""
+    """Variables of a ``.mat`` file, shapes and classes checked (from the headers) first."""
     f = _read_mat(p, None)
     if f.unsupported:
         name, cls = next(iter(f.unsupported.items()))
