@@ -315,10 +315,35 @@ def test_long_headers_and_many_dimensions():
     raw = _file("<", zlib_el("<", long))
     assert [v.name for v in matv5.list_variables(raw)] == [name.decode()]
     assert matv5.read_variables(raw)[name.decode()].tolist() == [[2.5]]
+    with pytest.raises(MatFileError, match="are too large for an array"):
+        matv5.read_variables(_file("<", _matrix("<", 6, (0, 2**31 - 1, 2**31 - 1), b"A",
+                                                _el("<", 9, b""))))
     many = _matrix("<", 6, (1,) * 65, b"A", _el("<", 9, struct.pack("<d", 1.0)))
     assert matv5.list_variables(_file("<", many))[0].shape == (1,) * 65
     with pytest.raises(MatFileError, match="A has 65 dimensions; NumPy arrays have at most 64"):
         matv5.read_variables(_file("<", zlib_el("<", many)))
+
+
+@settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(which=st.sampled_from(["plain", "compressed"]), data=st.data())
+def test_mutated_files_end_in_a_clean_outcome(which, data):
+    """Random byte edits and truncations of real files (scipy-written workspace, both
+    storage forms): a value or a MatFileError, never another exception."""
+    raw = bytearray(_WS[which])
+    for _ in range(data.draw(st.integers(1, 6))):
+        i = data.draw(st.integers(0, len(raw) - 1))
+        raw[i] = data.draw(st.integers(0, 255))
+    cut = data.draw(st.integers(0, len(raw)))
+    for f in (matv5.list_variables, matv5.read_variables):
+        try:
+            f(bytes(raw[:cut] if data.draw(st.booleans()) else raw))
+        except MatFileError:
+            pass
+
+
+_WS = {"plain": _save(_workspace()),
+       "compressed": _save(_workspace(),
+                           do_compression=True)}
 
 
 def test_corrupt_compressed_stream():

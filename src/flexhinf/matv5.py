@@ -215,6 +215,8 @@ class _Reader:
         if len(h.shape) > 64:
             raise self.fail(f"{what} has {len(h.shape)} dimensions; NumPy arrays have at "
                             f"most 64")
+        if math.prod(max(d, 1) for d in h.shape) > 2**58:  # NumPy's limit, empty or not
+            raise self.fail(f"{what}: dimensions {h.shape} are too large for an array")
         count = math.prod(h.shape)
         if count > max_elements:
             raise self.fail(f"{what} declares shape {h.shape} ({count} elements); at most "

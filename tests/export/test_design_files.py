@@ -49,6 +49,32 @@ def test_roundtrip(tmp_path, ch7, suffix):
     assert d.residuals["hji_residual"]["expected_lowest_degree"] == 5
 
 
+def test_mat_controller_file_read_by_scipy_and_bad_mat_files(tmp_path, ch7):
+    """The .mat controller file (flexhinf.matv5's writer) as scipy.io.loadmat reads it (an
+    independent reader: the same arrays and meta text), and malformed .mat files:
+    truncated, a struct where an array belongs, a numeric meta."""
+    import scipy.io
+
+    c = ch7.controller
+    p = save_controller(c, tmp_path / "c.mat")
+    ref = scipy.io.loadmat(p)
+    np.testing.assert_array_equal(ref["F"], c.F)
+    np.testing.assert_array_equal(ref["u_coefficients"], c.u_coefficients)
+    assert json.loads(str(ref["meta"][0]))["model_hash"] == c.model_hash
+    raw = p.read_bytes()
+    (tmp_path / "t.mat").write_bytes(raw[: len(raw) // 2])
+    with pytest.raises(ControllerFileError, match=r"not a readable \.mat controller file "
+                                                  r"\(MatFileError: .*truncated"):
+        load_controller(tmp_path / "t.mat")
+    arrays = {k: v for k, v in ref.items() if not k.startswith("__")}
+    scipy.io.savemat(tmp_path / "s.mat", {**arrays, "F": {"a": 1.0}})
+    with pytest.raises(ControllerFileError, match="'F' must be numeric, got struct"):
+        load_controller(tmp_path / "s.mat")
+    scipy.io.savemat(tmp_path / "m.mat", {**arrays, "meta": np.ones((1, 2))})
+    with pytest.raises(ControllerFileError, match="'meta' must be text"):
+        load_controller(tmp_path / "m.mat")
+
+
 def test_file_mode_honours_umask(tmp_path, ch5_linear):
     old = os.umask(0o022)
     try:
