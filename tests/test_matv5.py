@@ -277,6 +277,17 @@ def test_caps_checked_before_allocation():
     with pytest.raises(MatFileError, match=r"B declares shape \(1, 134217728\) \(134217728 "
                                            r"elements\); at most 1000"):
         matv5.read_variables(_file("<", huge), max_elements=1000)
+    # the total over variables and cell elements: 3 arrays of 400 elements, 1000 allowed
+    raw = _file("<", *[_matrix("<", 6, (20, 20), name, _el("<", 2, bytes(400)))
+                       for name in (b"x", b"y", b"z")])
+    assert len(matv5.read_variables(raw, max_total_elements=1200)) == 3
+    with pytest.raises(MatFileError, match="z: the arrays read declare more than 1000 "
+                                           "elements in all"):
+        matv5.read_variables(raw, max_total_elements=1000)
+    cell = _matrix("<", 1, (1, 3), b"c", *[_matrix("<", 6, (20, 20), b"",
+                                                     _el("<", 2, bytes(400)))] * 3)
+    with pytest.raises(MatFileError, match="more than 1000 elements in all"):
+        matv5.read_variables(_file("<", cell), max_total_elements=1000)
     # a zip bomb: 64 MiB of zeros declared honestly by the inner miMATRIX tag
     n = 64 * 2**20
     head = _matrix("<", 6, (1, n // 8), b"B")[8:]

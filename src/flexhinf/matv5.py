@@ -65,6 +65,8 @@ __all__ = ["MAX_DEPTH", "MatVariable", "NotLoaded", "MatValue", "list_variables"
 MAX_DEPTH = 32
 #: default cap on the elements of one array (declared dimensions)
 DEFAULT_MAX_ELEMENTS = 2**24
+#: default cap on the elements of all arrays read together (cell elements included)
+DEFAULT_MAX_TOTAL_ELEMENTS = 2**26
 #: default cap on the bytes of one variable (its declared, inflated ``miMATRIX`` size)
 DEFAULT_MAX_BYTES = 2**28
 
@@ -139,8 +141,13 @@ class _Header:
 class _Reader:
     """Elements of one byte buffer in one byte order; ``where`` names it in messages."""
 
-    def __init__(self, data: bytes | bytearray | memoryview, bo: str, where: str):
+    def __init__(self, data: bytes | bytearray | memoryview, bo: str, where: str,
+                 budget: list[int] | None = None):
         self.data = memoryview(data)
+        #: elements that may still be read (all arrays together), shared by the readers of
+        #: one file
+        #: ([remaining, cap])
+        self.budget = [DEFAULT_MAX_TOTAL_ELEMENTS] * 2 if budget is None else budget
         self.bo = bo
         self.where = where
         self.u32 = struct.Struct(bo + "I")
@@ -221,6 +228,10 @@ class _Reader:
         if count > max_elements:
             raise self.fail(f"{what} declares shape {h.shape} ({count} elements); at most "
                             f"{max_elements} are read")
+        self.budget[0] -= count
+        if self.budget[0] < 0:
+            raise self.fail(f"{what}: the arrays read declare more than {self.budget[1]} "
+                            f"elements in all; at most {self.budget[1]} are read")
         if h.mclass == _CELL:
             if depth >= MAX_DEPTH:
                 raise self.fail(f"{what}: cell arrays nested more than {MAX_DEPTH} deep")
@@ -353,13 +364,14 @@ def _compressed_header(f: _Reader, d: int, n: int, max_bytes: int, pos: int
     at ``pos`` (data [d, d+n)); only its first :data:`_HEAD` bytes are inflated unless the
     header is longer."""
     raw, size = _inflate(f, d, n, _HEAD, max_bytes, f"element at byte {pos}")
-    r = _Reader(raw, f.bo, f.where)
+    r = _Reader(raw, f.bo, f.where, f.budget)
     try:
         return r, size, r.header(0, min(size, len(raw)))
     except MatFileError:
         if len(raw) >= size:
             raise
-    r = _Reader(_inflate(f, d, n, None, max_bytes, f"element at byte {pos}")[0], f.bo, f.where)
+    r = _Reader(_inflate(f, d, n, None, max_bytes, f"element at byte {pos}")[0], f.bo, f.where,
+                f.budget)
     return r, size, r.header(0, min(size, len(r.data)))
 
 
@@ -434,6 +446,7 @@ def list_variables(source: bytes | str | os.PathLike[str], *, max_bytes: int = D
 
 def read_variables(source: bytes | str | os.PathLike[str], names: Collection[str] | None = None, *,
                    max_elements: int = DEFAULT_MAX_ELEMENTS,
+                   max_total_elements: int = DEFAULT_MAX_TOTAL_ELEMENTS,
                    max_bytes: int = DEFAULT_MAX_BYTES) -> dict[str, MatValue]:
     """The variables ``names`` (all when None) of a MAT-file, by name.
 
@@ -450,6 +463,10 @@ def read_variables(source: bytes | str | os.PathLike[str], names: Collection[str
     max_elements : int
         Largest number of elements of one array (declared dimensions, checked before its
         data is read; also per cell element).
+    max_total_elements : int
+        Largest number of elements of all arrays read together (cell elements included),
+        checked likewise: a file of compactly stored doubles (one byte each) cannot make the
+        reader allocate more than this many values.
     max_bytes : int
         Largest declared size of one variable [bytes] (checked before it is inflated).
 
@@ -461,6 +478,7 @@ def read_variables(source: bytes | str | os.PathLike[str], names: Collection[str
     """
     data, where = _source(source)
     f = _file(data, where)
+    f.budget[:] = [max_total_elements, max_total_elements]
     want = None if names is None else set(names)
     out: dict[str, MatValue] = {}
     pos, end = 128, len(data)
@@ -478,7 +496,8 @@ def read_variables(source: bytes | str | os.PathLike[str], names: Collection[str
             r, size, h = _compressed_header(f, d, n, max_bytes, pos)
             s = 0
             if (want is None or _name(h) in want) and len(r.data) < size:
-                r = _Reader(_inflate(f, d, n, None, max_bytes, _name(h))[0], f.bo, where)
+                r = _Reader(_inflate(f, d, n, None, max_bytes, _name(h))[0], f.bo, where,
+                            f.budget)
             e = min(size, len(r.data))
         else:
             if n + 8 > max_bytes:

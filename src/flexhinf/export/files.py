@@ -177,7 +177,8 @@ def _read_binary(raw: bytes, path: Path, suf: str) -> tuple[dict, dict]:
         else:
             from ..matv5 import read_variables
 
-            contents = read_variables(raw, max_elements=MAX_ENTRIES, max_bytes=MAX_BYTES)
+            contents = read_variables(raw, max_elements=MAX_ENTRIES, max_bytes=MAX_BYTES,
+                                      max_total_elements=4 * MAX_ENTRIES)
     except Exception as exc:  # any parse failure of untrusted data is a file error
         raise ControllerFileError(f"{path}: not a readable {suf} controller file "
                                   f"({type(exc).__name__}: {exc})") from None

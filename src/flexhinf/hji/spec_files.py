@@ -189,7 +189,7 @@ def _read_mat(p: Path, wanted: Callable[[str], bool] | None) -> ArrayFile:
         return ArrayFile({}, tuple(ignored), unsupported)
     try:
         data = matv5.read_variables(raw, names, max_elements=MAX_ARRAY_ELEMENTS,
-                                    max_bytes=max_bytes)
+                                    max_total_elements=MAX_TOTAL_ELEMENTS, max_bytes=max_bytes)
     except MatFileError as exc:
         raise SpecError(f"{p.name}: cannot read MATLAB file: {_detail(exc)}") from None
     arrays = {k: v for k, v in data.items() if isinstance(v, np.ndarray)}
