@@ -150,6 +150,11 @@ def _file(bo: str, *elements: bytes, version: int = 0x0100) -> bytes:
             + struct.pack(bo + "H", version) + ind + b"".join(elements))
 
 
+def _zel(bo: str, element: bytes) -> bytes:
+    z = zlib.compress(element)
+    return struct.pack(bo + "II", 15, len(z)) + z
+
+
 @pytest.mark.parametrize("bo", ["<", ">"])
 def test_hand_written_files_both_byte_orders(bo):
     """Both byte orders of the spec: a double stored as miINT16 (MATLAB's compact storage),
@@ -163,7 +168,7 @@ def test_hand_written_files_both_byte_orders(bo):
         "utf-16-be" if bo == ">" else "utf-16-le")))
     inner = _matrix(bo, 6, (1, 1), b"", _small(bo, 2, bytes([5])))
     c = _matrix(bo, 1, (1, 2), b"c", inner, struct.pack(bo + "II", 14, 0))
-    raw = _file(bo, a, zlib_el(bo, z), s, c)
+    raw = _file(bo, a, _zel(bo, z), s, c)
     ours = matv5.read_variables(raw)
     assert ours["A"].dtype == np.float64
     assert np.array_equal(ours["A"], np.array(vals, float).reshape(2, 3, order="F"))
@@ -175,11 +180,6 @@ def test_hand_written_files_both_byte_orders(bo):
     for k in ("A", "Z", "s"):
         _same(ours[k], ref[k])
     assert [v.name for v in matv5.list_variables(raw)] == ["A", "Z", "s", "c"]
-
-
-def zlib_el(bo: str, element: bytes) -> bytes:
-    z = zlib.compress(element)
-    return struct.pack(bo + "II", 15, len(z)) + z
 
 
 # ------------------------------------------------------------------------------- writer
@@ -323,7 +323,7 @@ def test_long_headers_and_many_dimensions():
     name = b"v" * 5000
     long = long.replace(_small("<", 1, b""), _el("<", 1, name), 1)
     long = struct.pack("<II", 14, len(long) - 8 + 0) + long[8:]
-    raw = _file("<", zlib_el("<", long))
+    raw = _file("<", _zel("<", long))
     assert [v.name for v in matv5.list_variables(raw)] == [name.decode()]
     assert matv5.read_variables(raw)[name.decode()].tolist() == [[2.5]]
     with pytest.raises(MatFileError, match="are too large for an array"):
@@ -332,7 +332,7 @@ def test_long_headers_and_many_dimensions():
     many = _matrix("<", 6, (1,) * 65, b"A", _el("<", 9, struct.pack("<d", 1.0)))
     assert matv5.list_variables(_file("<", many))[0].shape == (1,) * 65
     with pytest.raises(MatFileError, match="A has 65 dimensions; NumPy arrays have at most 64"):
-        matv5.read_variables(_file("<", zlib_el("<", many)))
+        matv5.read_variables(_file("<", _zel("<", many)))
 
 
 @settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])

@@ -139,3 +139,27 @@ def test_octave_loads_our_files(octave_files, tmp_path, compress):
     assert printed["g"][0] == "double" and printed["g"][2][0].strip() == "Inf"
     assert "t=[a string] char" in out
     assert "names=cell 1 3  [x1,theta_2,]" in out
+
+
+def test_octave_workspace_spec_solves_as_the_npz_spec(octave_files, tmp_path):
+    """End to end: a spec saved from an Octave workspace (`save -v7`, with PPR's cell array
+    f, a struct and a string beside the matrices) gives `flexhinf hji` the same solution,
+    bit for bit, as the same matrices computed by NumPy and saved as .npz."""
+    from flexhinf.cli import main
+
+    exe, _, _ = octave_files
+    run_octave(exe, tmp_path, "A = -eye(3) + magic(3)/20; F2 = reshape(1:27, 3, 9)/64; "
+                              "B = [1; 0; 2]/4; f = {A, F2}; opts.tol = 1e-9; "
+                              "name = 'demo'; save('-v7', 'spec.mat');\n")
+    magic3 = np.array([[8.0, 1, 6], [3, 5, 7], [4, 9, 2]])
+    np.savez(tmp_path / "spec.npz", A=-np.eye(3) + magic3 / 20,
+             F2=np.arange(1.0, 28).reshape(3, 9, order="F") / 64, B=np.array([[1.0], [0], [2]]) / 4)
+    outs = {}
+    for suffix in (".mat", ".npz"):
+        out = tmp_path / f"sol{suffix}.npz"
+        assert main(["hji", str(tmp_path / f"spec{suffix}"), "--order", "3", "--output",
+                     str(out), "--format", "json"]) == 0
+        outs[suffix] = np.load(out, allow_pickle=False)
+    for k in ("value_exponents", "value_coefficients", "control_exponents",
+              "control_coefficients"):
+        assert np.array_equal(outs[".mat"][k], outs[".npz"][k]), k
