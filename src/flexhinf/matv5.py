@@ -4,8 +4,8 @@ NumPy and the standard library (``struct``, ``zlib``) only: reading a ``.mat`` s
 import SciPy (``scipy.io`` imports ``scipy.sparse`` and SciPy's array-API layer, about
 0.4 s of a whole ``flexhinf hji`` process).
 
-Format reference: The MathWorks, *MATLAB MAT-File Format* (``matfile_format.pdf``, R2024b
-edition and earlier), chapter 1 "Level 5 MAT-File Format":
+Format reference: The MathWorks, *MATLAB MAT-File Format* (``matfile_format.pdf``),
+chapter 1 "Level 5 MAT-File Format":
 
 * a 128-byte header: 116 bytes of text, an 8-byte subsystem offset, the version ``0x0100``
   and the endian indicator ``MI`` written as a 16-bit integer (bytes ``IM`` in a
@@ -33,12 +33,18 @@ v7.3 (HDF5) files are refused with a message that says how to save the file inst
 
 Safety: the file is data.  Every declared size (byte counts, dimensions, the inflated size
 of a compressed element) is checked against the bytes present and the caller's caps
-(``max_elements`` per array, ``max_bytes`` per variable) **before** memory is allocated for
-it; compressed elements are inflated incrementally (``zlib.decompressobj().decompress(data,
-max_length)``), so a small file that inflates to gigabytes is refused after a few bytes.
+(``max_elements`` per array, ``max_total_elements`` for all arrays read, ``max_bytes`` per
+variable) **before** memory is allocated for it; compressed elements are inflated
+incrementally (``zlib.decompressobj().decompress(data, max_length)``), so a small file that
+inflates to gigabytes is refused after a few bytes.  A complete zlib stream that inflates to
+less than its inner tag declares is accepted, its contents checked against the bytes
+inflated (Octave 7.3 declares 4 bytes too many for a short char matrix; SciPy reads such
+elements too).
 Every malformed input raises :class:`~flexhinf.exceptions.MatFileError` naming what is
-wrong.  Arrays read equal those of ``scipy.io.loadmat(path, squeeze_me=False,
-mat_dtype=True)`` bit for bit (tested), returned C-contiguous in native byte order.
+wrong.  Arrays read hold the values of ``scipy.io.loadmat(path, squeeze_me=False)`` bit
+for bit, with the dtype ``mat_dtype=True`` gives (the class's; complex arrays keep their
+imaginary part, which ``mat_dtype=True`` drops), C-contiguous in native byte order (tested,
+``tests/test_matv5.py``).
 """
 
 from __future__ import annotations
