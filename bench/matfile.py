@@ -11,8 +11,9 @@
 2. In-process read time of a large ``.mat`` spec: n = 18 with F2, F3, F4 (quartic
    dynamics; F4 is 18 x 104976, 15 MB of doubles), compressed and uncompressed:
    :func:`flexhinf.matv5.read_variables` against ``scipy.io.loadmat`` (the reader the
-   "before" tree used; SciPy already imported), median of ``--repeat`` calls after one
-   warm-up, and the two results compared bit for bit.
+   "before" tree used; SciPy already imported) and ``list_variables`` against
+   ``scipy.io.whosmat``, medians of ``--repeat`` interleaved calls after one warm-up, and
+   the two results compared bit for bit.
 
 Writes bench/results/matfile.json and matfile.md (bench/_common.py).
 
@@ -35,7 +36,7 @@ import numpy as np
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
 sys.path.insert(0, str(HERE))
-from _common import environment, median_time, write_results  # noqa: E402
+from _common import environment, times, write_results  # noqa: E402
 from hji import random_problem  # noqa: E402
 from startup import extract, imported, run_once  # noqa: E402
 
@@ -116,12 +117,17 @@ def read_times(args: argparse.Namespace) -> list[dict]:
         ref = scipy.io.loadmat(io.BytesIO(raw))
         same = all(np.array_equal(ours[k], ref[k]) and ours[k].shape == ref[k].shape
                    for k in arrays)
-        t_ours = median_time(lambda raw=raw: matv5.read_variables(raw), repeat=args.repeat)
-        t_scipy = median_time(lambda raw=raw: scipy.io.loadmat(io.BytesIO(raw)),
-                              repeat=args.repeat)
-        t_list = median_time(lambda raw=raw: matv5.list_variables(raw), repeat=args.repeat)
-        t_who = median_time(lambda raw=raw: scipy.io.whosmat(io.BytesIO(raw)),
-                            repeat=args.repeat)
+        fns = {"ours": lambda raw=raw: matv5.read_variables(raw),
+               "scipy": lambda raw=raw: scipy.io.loadmat(io.BytesIO(raw)),
+               "list": lambda raw=raw: matv5.list_variables(raw),
+               "who": lambda raw=raw: scipy.io.whosmat(io.BytesIO(raw))}
+        runs: dict[str, list[float]] = {k: [] for k in fns}
+        for fn in fns.values():  # warm-up
+            fn()
+        for _ in range(args.repeat):  # interleaved: the four under the same load
+            for k, fn in fns.items():
+                runs[k].append(times(fn, 1)[0])
+        t_ours, t_scipy, t_list, t_who = (statistics.median(runs[k]) for k in fns)
         rows.append({"n": n, "variables": list(arrays), "compressed": compress,
                      "bytes": len(raw), "elements": int(sum(a.size for a in arrays.values())),
                      "ours_read_s": t_ours, "scipy_loadmat_s": t_scipy,
@@ -173,9 +179,10 @@ def markdown(rep: dict) -> str:
         cells.append(", ".join(r["after_heavy_imports"]) or "none")
         lines.append("| " + " | ".join(cells) + " |")
     lines += ["", "## Reading a large `.mat` spec in process (SciPy already imported)", "",
-              f"n = 18, variables A, F2, F3, F4, B, Q, R; median of {rep['repeat']} calls "
-              "after one warm-up; `bit identical`: every array of ours equals scipy.io.loadmat's "
-              "(values and shapes).", "",
+              f"n = 18, variables A, F2, F3, F4, B, Q, R; median of {rep['repeat']} interleaved "
+              "calls after one warm-up; ours returns C-ordered arrays (one transposing copy, "
+              "about 20 ms for F4), loadmat Fortran-ordered arrays; `bit identical`: every "
+              "array of ours equals scipy.io.loadmat's (values and shapes).", "",
               "| compressed | bytes | elements | ours read [s] | scipy.io.loadmat [s] | "
               "loadmat / ours | ours list [s] | scipy.io.whosmat [s] | bit identical |",
               "|---|---:|---:|---:|---:|---:|---:|---:|---|"]

@@ -326,16 +326,33 @@ def _file(data: bytes, where: str) -> _Reader:
 
 
 def _inflate(f: _Reader, d: int, n: int, limit: int | None, max_bytes: int,
-             what: str) -> tuple[bytes, int]:
+             what: str) -> tuple[memoryview, int]:
     """(data, declared size) of the ``miMATRIX`` inflated from the compressed element data
     [d, d+n), without its 8-byte tag: only the first ``limit`` bytes (a header) when
     ``limit`` is given.  The declared size is checked against ``max_bytes`` before more than
-    the tag is inflated."""
+    the tag is inflated.  The input is fed in small pieces until the size is known (zlib
+    copies the unconsumed input of each call); the whole element is then inflated by a
+    fresh stream in one call."""
     z = zlib.decompressobj()
+    src = f.data[d:d + n]
+    fed = 0
+
+    def inflate(need: int, step: int) -> list[bytes]:
+        nonlocal fed
+        parts: list[bytes] = []
+        got = 0
+        while got < need and not z.eof:
+            data: bytes | memoryview = z.unconsumed_tail
+            if not data:
+                if fed >= n:
+                    break
+                data, fed = src[fed:fed + step], fed + step
+            parts.append(z.decompress(data, need - got))
+            got += len(parts[-1])
+        return parts
+
     try:
-        tag = z.decompress(f.data[d:d + n], 8)
-        while len(tag) < 8 and z.unconsumed_tail:
-            tag += z.decompress(z.unconsumed_tail, 8 - len(tag))
+        tag = b"".join(inflate(8, 256))
         if len(tag) < 8:
             raise f.fail(f"truncated compressed element at byte {d - 8}")
         t, size = struct.unpack_from(f.bo + "II", tag)
@@ -345,23 +362,25 @@ def _inflate(f: _Reader, d: int, n: int, limit: int | None, max_bytes: int,
         if size + 8 > max_bytes:
             raise f.fail(f"{what}: the compressed element at byte {d - 8} declares {size} "
                          f"bytes; at most {max_bytes} are read")
-        need = size if limit is None else min(size, limit)
-        parts = [z.decompress(z.unconsumed_tail, need)]  # one call inflates it all
-        got = len(parts[0])
-        while got < need and z.unconsumed_tail:
-            parts.append(z.decompress(z.unconsumed_tail, need - got))
-            if not parts[-1]:
-                break
-            got += len(parts[-1])
+        if limit is None:  # all of it: a fresh stream in one call, one buffer, no join
+            z = zlib.decompressobj()
+            need = 8 + size
+            out = memoryview(z.decompress(src, need))
+            got = len(out)
+            out = out[8:]
+        else:
+            need = min(size, limit)
+            out = memoryview(b"".join(inflate(need, 4096)))
+            got = len(out)
     except zlib.error as exc:
         raise f.fail(f"corrupt compressed element at byte {d - 8}: {exc}") from None
     if got < need and not z.eof:
         raise f.fail(f"truncated compressed element at byte {d - 8}: {size} bytes declared, "
-                     f"{got} inflated")
+                     f"{got - (8 if limit is None else 0)} inflated")
     # a complete stream that inflates to less than its tag declares is accepted (Octave 7
     # declares 4 bytes too many for a char matrix stored as a small element); its
     # sub-elements are then checked against the bytes inflated
-    return (parts[0] if len(parts) == 1 else b"".join(parts)), size
+    return out, size
 
 
 def _compressed_header(f: _Reader, d: int, n: int, max_bytes: int, pos: int
