@@ -380,13 +380,14 @@ def test_other_levels_are_refused_with_how_to_save(tmp_path):
 
 def test_mat_spec_does_not_import_scipy_io(tmp_path):
     """A whole `flexhinf hji SPEC.mat` process reads the spec without scipy.io (whose import
-    pulls in scipy.sparse); the spec is written by scipy.io.savemat."""
+    pulls in scipy.sparse: neither is imported); the spec is written by scipy.io.savemat."""
     spec = tmp_path / "s.mat"
     scipy.io.savemat(spec, {"A": -np.eye(2), "F2": np.zeros((2, 4)), "B": np.ones((2, 1)),
                             "junk": {"a": 1}}, do_compression=True)
     code = ("import sys; from flexhinf.cli import main; "
             f"rc = main(['hji', {str(spec)!r}, '--order', '2', '--format', 'json']); "
-            "print('SCIPY_IO', 'scipy.io' in sys.modules, rc)")
+            "print('SCIPY_IO', any(m in sys.modules for m in ('scipy.io', 'scipy.sparse')), "
+            "rc)")
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                        env={**os.environ, "PYTHONPATH": str(ROOT / "src")},
                        timeout=300)
