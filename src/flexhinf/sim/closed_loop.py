@@ -25,7 +25,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Literal
 
 import numpy as np
@@ -33,7 +33,7 @@ import numpy as np
 from ..exceptions import ArgumentError, SimulationSetupError
 from ..models.arm import ArmModel
 from ..validation import as_float_array, check_matrix, check_scalar
-from . import _loop
+from . import _loop, _radau
 from . import _protocol as P_
 from .controllers import ControllerForm, Measurement, as_controller
 from .noise import MeasurementNoise
@@ -42,6 +42,10 @@ from .signals import Signal, as_signal
 from .status import DEFLECTION_BOUND, MASS_MARGIN, REACHED_END, RunStatus, SettleSpec
 
 TorqueMode = Literal["saturate", "stop"]
+#: the integrators of :func:`simulate` / :func:`simulate_batch` (``method=``): the explicit
+#: Dormand-Prince 5(4) pair (default) and the implicit Radau IIA of order 5 (stiff loops)
+Method = Literal["dp5", "radau"]
+METHODS: tuple[Method, ...] = ("dp5", "radau")
 PERTURBED_PARAMETERS = ("payload_mass", "hub_damping", "structural_damping", "coulomb")
 
 
@@ -399,6 +403,12 @@ class SimResult:
         The validity bound on ``peak_deflection`` used (inf: none).
     settle : SettleSpec
         The settling test behind ``settled`` / ``not_settled``.
+    method : Method
+        The integrator used (``"dp5"`` or ``"radau"``).
+    n_jacobians, n_lu : int
+        Radau only (0 for DP5): finite-difference Jacobians of the closed-loop RHS (each
+        n_z RHS evaluations, included in ``n_rhs``) and factorisations of the pair of
+        iteration matrices (one real, one complex n_z x n_z LU).
     """
 
     t: np.ndarray
@@ -427,6 +437,9 @@ class SimResult:
     min_mass_denominator: float = math.nan
     deflection_bound: float = math.inf
     settle: SettleSpec = SettleSpec()
+    method: Method = "dp5"
+    n_jacobians: int = 0
+    n_lu: int = 0
 
     @property
     def ok(self) -> bool:
@@ -618,7 +631,8 @@ def simulate(loop: ClosedLoop, *, t_final: float, x0: object = None, eta0: objec
              max_steps: int = 1_000_000, h_max: float | None = None,
              divergence_bound: float = 1e6, state_bound: float | None = None,
              deflection_bound: float | None = DEFLECTION_BOUND,
-             settle: SettleSpec | None = None, reference_scale: float = 1.0) -> SimResult:
+             settle: SettleSpec | None = None, reference_scale: float = 1.0,
+             method: Method = "dp5") -> SimResult:
     """Integrate one closed-loop run from t = 0 to ``t_final``.
 
     Parameters
@@ -632,8 +646,8 @@ def simulate(loop: ClosedLoop, *, t_final: float, x0: object = None, eta0: objec
     dt_out
         Output sampling step [s] (dense output; does not limit the integration step).
     rtol, atol
-        Tolerances of the Dormand-Prince 5(4) error control (rtol in [1e-13, 0.1],
-        atol in (0, 1]).
+        Tolerances of the integrator's error control (rtol in [1e-13, 0.1], atol in
+        (0, 1]; the same error norm for both methods).
     max_steps
         Bound on accepted steps (status ``integration_failed`` when reached).
     h_max
@@ -651,11 +665,22 @@ def simulate(loop: ClosedLoop, *, t_final: float, x0: object = None, eta0: objec
         |y - r| <= 0.01 + 0.02|r| over the last 1 s).
     reference_scale
         Multiplies the reference signal.
+    method
+        ``"dp5"`` (default): the explicit Dormand-Prince 5(4) pair of
+        :mod:`flexhinf.sim._loop`; ``"radau"``: the implicit Radau IIA of order 5 of
+        :mod:`flexhinf.sim._radau` (Hairer & Wanner IV.8), for loops with fast (stiff)
+        controller modes, where DP5's step is bounded by stability (docs/sim.md).
 
     Returns
     -------
     SimResult
+
+    Raises
+    ------
+    SimulationSetupError
+        Bad times, tolerances, initial states, or a ``method`` other than the allowed ones.
     """
+    meth = _check_method(method)
     tf, t_out, rt, at, ms, hm = _check_run_args(loop, t_final, dt_out, rtol, atol, max_steps,
                                                 h_max)
     z0 = _initial(loop, x0, eta0)
@@ -666,13 +691,31 @@ def simulate(loop: ClosedLoop, *, t_final: float, x0: object = None, eta0: objec
     U = np.full(t_out.size, np.nan)
     R = np.full(t_out.size, np.nan)
     t0 = time.perf_counter()
-    st, rs, no, te, ze, ns, nr, nf, nsat, pk, dm = _loop.integrate(
-        fl, il, consts, z0, 0.0, tf, t_out, rt, at, hm, ms, float(reference_scale), Z, U, R)
+    nj = nl = 0
+    if meth == "radau":
+        st, rs, no, te, ze, ns, nr, nf, nsat, pk, dm, nj, nl = _radau.integrate_radau(
+            fl, il, consts, z0, 0.0, tf, t_out, rt, at, hm, ms, float(reference_scale), Z, U,
+            R)
+    else:
+        st, rs, no, te, ze, ns, nr, nf, nsat, pk, dm = _loop.integrate(
+            fl, il, consts, z0, 0.0, tf, t_out, rt, at, hm, ms, float(reference_scale), Z, U,
+            R)
     wall = time.perf_counter() - t0
-    return _make_result(loop, (fl, il, consts), t_out[:no], Z[:no], U[:no], R[:no], int(st),
-                        int(rs), float(te), np.array(ze), int(ns), int(nr), int(nf),
-                        int(nsat), rt, at, wall, float(reference_scale), float(pk), float(dm),
-                        fb, spec)
+    res = _make_result(loop, (fl, il, consts), t_out[:no], Z[:no], U[:no], R[:no], int(st),
+                       int(rs), float(te), np.array(ze), int(ns), int(nr), int(nf),
+                       int(nsat), rt, at, wall, float(reference_scale), float(pk), float(dm),
+                       fb, spec)
+    if meth == "dp5":
+        return res
+    return replace(res, method=meth, n_jacobians=int(nj), n_lu=int(nl))
+
+
+def _check_method(method: object) -> Method:
+    """The integrator name, or a :class:`SimulationSetupError` naming the allowed ones."""
+    if not isinstance(method, str) or method not in METHODS:
+        raise SimulationSetupError(f"method: must be one of {', '.join(map(repr, METHODS))}, "
+                                   f"got {method!r}")
+    return method
 
 
 def _make_result(loop: ClosedLoop, L: tuple, t: np.ndarray, Z: np.ndarray, U: np.ndarray,
@@ -746,6 +789,7 @@ class BatchResult:
     min_mass_denominator: np.ndarray = field(default_factory=lambda: np.zeros(0))
     deflection_bound: float = math.inf
     settle: SettleSpec = SettleSpec()
+    method: Method = "dp5"
 
     @property
     def runs(self) -> int:
@@ -759,16 +803,18 @@ def simulate_batch(loop: ClosedLoop, *, t_final: float, x0: object = None,
                    h_max: float | None = None, divergence_bound: float = 1e6,
                    state_bound: float | None = None,
                    deflection_bound: float | None = DEFLECTION_BOUND,
-                   settle: SettleSpec | None = None, threads: int | None = None
-                   ) -> BatchResult:
+                   settle: SettleSpec | None = None, threads: int | None = None,
+                   method: Method = "dp5") -> BatchResult:
     """Run many initial states (``x0`` (R, n)) and/or reference scalings (R,) in compiled
     code, in parallel on numba threads (``threads``: default all cores).
 
     A single x0 (n,) is broadcast over the scalings and vice versa.  Other arguments as
-    :func:`simulate` (settling is judged at the ``dt_out`` samples).
+    :func:`simulate` (settling is judged at the ``dt_out`` samples; ``method`` selects the
+    integrator, recorded in ``BatchResult.method``).
     """
     import numba
 
+    meth = _check_method(method)
     tf, t_out, rt, at, ms, hm = _check_run_args(loop, t_final, dt_out, rtol, atol, max_steps,
                                                 h_max)
     n, ne = loop.n_plant, loop.controller.n_states
@@ -802,8 +848,8 @@ def simulate_batch(loop: ClosedLoop, *, t_final: float, x0: object = None,
         numba.set_num_threads(int(check_scalar("threads", threads, integer=True, low=1)))
     t0 = time.perf_counter()
     try:
-        _loop.integrate_batch(fl, il, consts, Z0, 0.0, tf, t_out, rt, at, hm, ms, sc, ZO, UO,
-                              RO, info, zend)
+        batch = _radau.integrate_radau_batch if meth == "radau" else _loop.integrate_batch
+        batch(fl, il, consts, Z0, 0.0, tf, t_out, rt, at, hm, ms, sc, ZO, UO, RO, info, zend)
     finally:
         numba.set_num_threads(old)
     wall = time.perf_counter() - t0
@@ -825,4 +871,4 @@ def simulate_batch(loop: ClosedLoop, *, t_final: float, x0: object = None,
                        saturated_steps=info[:, 7].astype(int), scales=sc, wall_time=wall,
                        peak_deflection=info[:, 8].copy() if arm else nan,
                        min_mass_denominator=info[:, 9].copy() if arm else nan.copy(),
-                       deflection_bound=fb, settle=spec)
+                       deflection_bound=fb, settle=spec, method=meth)
