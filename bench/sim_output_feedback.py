@@ -31,6 +31,12 @@ polynomial; a lower bound for complex modes, whose bound is a little larger): wh
 measured step count is far above it, the steps are accuracy-limited (the transient), where it
 is close, stability-limited (a stiff loop: only an implicit / exponential integrator helps).
 
+Every loop is run with both integrators of the compiled simulator, interleaved: the
+explicit DP5(4) (``method="dp5"``, the default) and the implicit Radau IIA of order 5
+(``method="radau"``, sim/_radau.py), with the steps, RHS evaluations, Jacobians and LU
+factorisations of each; the output/state ratios are given per integrator and with the best
+integrator for each loop.
+
 Run:  .venv/bin/python bench/sim_output_feedback.py [--quick]
 Writes bench/results/sim_output_feedback.json / .md.
 """
@@ -150,6 +156,14 @@ def fastest_mode(lp: ClosedLoop, z: np.ndarray, t: float) -> complex:
     return complex(lam[np.argmax(np.abs(lam))])
 
 
+METHODS = ("dp5", "radau")
+PAIRS = {"linear": ("linear_output", "linear_state"),
+         "linear_noise": ("linear_output_noise", "linear_state"),
+         "cubic": ("cubic_output", "cubic_state"),
+         "quintic": ("quintic_output", "quintic_state"),
+         "ch7_nl3": ("ch7_nl3_output", "ch7_nl3_state")}
+
+
 def main() -> int:
     ap = argparse.ArgumentParser()
     ap.add_argument("--quick", action="store_true", help="3 repeats instead of 7")
@@ -157,103 +171,131 @@ def main() -> int:
     reps = 3 if args.quick else 7
     L = loops()
     for lp in L.values():
-        simulate(lp, t_final=0.1)  # compile / load cache
-    times: dict[str, list[float]] = {k: [] for k in L}
+        for m in METHODS:
+            simulate(lp, t_final=0.1, method=m)  # compile / load cache
+    times: dict[tuple[str, str], list[float]] = {(k, m): [] for k in L for m in METHODS}
     last = {}
-    for _ in range(reps):  # interleaved: load changes hit every loop
+    for _ in range(reps):  # interleaved: load changes hit every loop and both integrators
         for k, lp in L.items():
-            r = simulate(lp, t_final=TF, rtol=RTOL, atol=ATOL, dt_out=0.01,
-                         deflection_bound=None)
-            times[k].append(r.wall_time)
-            last[k] = r
-    med = {k: statistics.median(v) for k, v in times.items()}
+            for m in METHODS:
+                r = simulate(lp, t_final=TF, rtol=RTOL, atol=ATOL, dt_out=0.01,
+                             deflection_bound=None, method=m)
+                times[k, m].append(r.wall_time)
+                last[k, m] = r
+    med = {km: statistics.median(v) for km, v in times.items()}
     longer = {}
     for k in ("linear_state", "linear_output", "cubic_state", "cubic_output"):
         r2 = simulate(L[k], t_final=2 * TF, rtol=RTOL, atol=ATOL, dt_out=0.01,
                       deflection_bound=None)
         longer[k] = {"status": r2.status, "final_tip_error": float(abs(r2.tip_rad[-1] - 1.0)),
-                     "steps_second_half": r2.n_steps - last[k].n_steps}
-    ratios = {"linear_output / linear_state": med["linear_output"] / med["linear_state"],
-              "linear_output_noise / linear_state":
-                  med["linear_output_noise"] / med["linear_state"],
-              "cubic_output / cubic_state": med["cubic_output"] / med["cubic_state"],
-              "quintic_output / quintic_state":
-                  med["quintic_output"] / med["quintic_state"],
-              "ch7_nl3_output / ch7_nl3_state": med["ch7_nl3_output"] / med["ch7_nl3_state"]}
-    per_rhs = {k.replace("output", "output per RHS").replace("state", "state per RHS"):
-               (med[a] / last[a].n_rhs) / (med[b] / last[b].n_rhs)
-               for k, (a, b) in {"cubic_output / cubic_state": ("cubic_output", "cubic_state"),
-                                 "quintic_output / quintic_state": ("quintic_output",
-                                                                    "quintic_state"),
-                                 "linear_output / linear_state": ("linear_output",
-                                                                  "linear_state"),
-                                 "ch7_nl3_output / ch7_nl3_state": ("ch7_nl3_output",
-                                                                    "ch7_nl3_state")}.items()}
-    ratios.update(per_rhs)
-    rows = {k: {"seconds": times[k], "median": med[k], "steps": last[k].n_steps,
-                "rhs": last[k].n_rhs, "us_per_rhs": 1e6 * med[k] / last[k].n_rhs,
-                "status": last[k].status, "n_states": int(last[k].z_end.size),
-                "final_tip_error": float(abs(last[k].tip_rad[-1] - 1.0))} for k in L}
-    for k, r in rows.items():
-        lam = fastest_mode(L[k], last[k].z_end, TF)
-        r["fastest_mode"] = [lam.real, lam.imag]
-        r["dp5_stability_steps"] = TF * abs(lam) / DP5_REAL_BOUND
+                     "steps_second_half": r2.n_steps - last[k, "dp5"].n_steps}
+    best = {k: min(METHODS, key=lambda m, k=k: med[k, m]) for k in L}
+    ratios: dict[str, float] = {}
+    for a, b in PAIRS.values():
+        ratios[f"{a} / {b} (dp5)"] = med[a, "dp5"] / med[b, "dp5"]
+        ratios[f"{a} / {b} (radau)"] = med[a, "radau"] / med[b, "radau"]
+        ratios[f"{a} / {b} (best per loop: {best[a]} / {best[b]})"] = (
+            med[a, best[a]] / med[b, best[b]])
+    for a, b in PAIRS.values():
+        if a == "linear_output_noise":
+            continue
+        for m in METHODS:
+            ratios[f"{a} per RHS / {b} per RHS ({m})"] = (
+                (med[a, m] / last[a, m].n_rhs) / (med[b, m] / last[b, m].n_rhs))
+    rows: dict[str, dict] = {}
+    for k in L:
+        row: dict = {"n_states": int(last[k, "dp5"].z_end.size), "best": best[k]}
+        for m in METHODS:
+            r = last[k, m]
+            row[m] = {"seconds": times[k, m], "median": med[k, m], "steps": r.n_steps,
+                      "rejected": r.n_rejected, "rhs": r.n_rhs, "jacobians": r.n_jacobians,
+                      "lu": r.n_lu, "us_per_rhs": 1e6 * med[k, m] / r.n_rhs,
+                      "status": r.status, "final_tip_error": float(abs(r.tip_rad[-1] - 1.0))}
+        row["max_tip_difference_dp5_radau"] = float(np.max(np.abs(
+            last[k, "dp5"].tip_rad - last[k, "radau"].tip_rad)))
+        lam = fastest_mode(L[k], last[k, "dp5"].z_end, TF)
+        row["fastest_mode"] = [lam.real, lam.imag]
+        row["dp5_stability_steps"] = TF * abs(lam) / DP5_REAL_BOUND
+        rows[k] = row
     out = {"benchmark": "output- vs state-feedback closed loops, 6-mode arm, 1 rad step, 10 s",
            "machine": environment(), "tolerances": {"rtol": RTOL, "atol": ATOL},
-           "repeats": reps, "rows": rows, "ratios_of_medians": ratios, "longer_runs": longer}
+           "repeats": reps, "methods": list(METHODS), "rows": rows,
+           "ratios_of_medians": ratios, "longer_runs": longer}
     md = ["# bench/sim_output_feedback.py: output feedback vs state feedback in the compiled "
           "loop", "",
           f"Command: `{out['machine']['command']}`  ",
           f"Machine: {out['machine']['cpu']}, {out['machine']['cpus']} cpus, load "
           f"{out['machine']['load_average_at_start']}  ",
           f"Versions: {out['machine']['packages']}", "",
-          f"6-mode arm (friction), 1 rad step, {TF:g} s, DP5(4) rtol {RTOL:g} atol {ATOL:g}; "
-          f"median of {reps} interleaved runs.  Sensors: hub angle, hub velocity, tip "
-          "position.", "",
-          "| loop | closed-loop states | s per run | steps | RHS evals | us per RHS | status "
-          "| fastest mode [1/s] | DP5 stability steps |",
-          "|---|---|---|---|---|---|---|---|---|"]
+          f"6-mode arm (friction), 1 rad step, {TF:g} s, rtol {RTOL:g} atol {ATOL:g} for "
+          f"both integrators (explicit DP5(4), `method=\"dp5\"`, the default; implicit "
+          f"Radau IIA (5), `method=\"radau\"`); median of {reps} interleaved runs (every "
+          "loop with both integrators in each round).  Sensors: hub angle, hub velocity, "
+          "tip position.", "",
+          "| loop | states | fastest mode [1/s] | DP5 stability steps | dp5: s per run | "
+          "steps | RHS | us/RHS | radau: s per run | steps | RHS | Jacobians | LUs | "
+          "us/RHS | best | status | max abs tip diff dp5-radau [rad] |",
+          "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for k, r in rows.items():
         fm = r["fastest_mode"]
-        md.append(f"| {k} | {r['n_states']} | {r['median']:.4f} | {r['steps']} | {r['rhs']} | "
-                  f"{r['us_per_rhs']:.2f} | {r['status']} | {fm[0]:.4g} {fm[1]:+.4g}j | "
-                  f"{r['dp5_stability_steps']:.0f} |")
+        d, q = r["dp5"], r["radau"]
+        st = d["status"] if d["status"] == q["status"] else f"{d['status']} / {q['status']}"
+        md.append(f"| {k} | {r['n_states']} | {fm[0]:.4g} {fm[1]:+.4g}j | "
+                  f"{r['dp5_stability_steps']:.0f} | {d['median']:.4f} | {d['steps']} | "
+                  f"{d['rhs']} | {d['us_per_rhs']:.2f} | {q['median']:.4f} | {q['steps']} | "
+                  f"{q['rhs']} | {q['jacobians']} | {q['lu']} | {q['us_per_rhs']:.2f} | "
+                  f"{r['best']} | {st} | {r['max_tip_difference_dp5_radau']:.1e} |")
     md += ["", "| ratio of medians | value |", "|---|---|"]
     md += [f"| {k} | {v:.2f} |" for k, v in ratios.items()]
-    md += ["", f"Longer runs ({2 * TF:g} s, once): status and accepted steps after t = {TF:g} s "
-           "(steps of the 2 TF run minus those of the TF run):", "",
+    md += ["", f"Longer runs (DP5, {2 * TF:g} s, once): status and accepted steps after t = "
+           f"{TF:g} s (steps of the 2 TF run minus those of the TF run):", "",
            "| loop | status at 2 TF | tip error at 2 TF [rad] | steps in (TF, 2 TF] |",
            "|---|---|---|---|"]
     for k, r in longer.items():
         md.append(f"| {k} | {r['status']} | {r['final_tip_error']:.2e} | "
                   f"{r['steps_second_half']} |")
-    md += ["", "Reading: the compiled loop evaluates an observer-based controller's state map "
-           "and torque law as one map on one monomial tree and splits off the B H(xi) term "
-           "(H evaluated once), so the cost per RHS of the polynomial output-feedback loop is "
-           "that of the state-feedback loop plus the linear observer and the doubled state "
-           "(the 'per RHS' ratios); the rest of the total ratio is the step count, and the "
-           "longer runs show where it comes from: in the second half the output loops take "
-           "about as many steps as the state loops, so the extra steps are spent in the "
-           "transient (the observer error excited by the step, through the fast observer "
-           "poles, resolved at rtol 1e-8), a property of this closed loop, not of the "
-           "kernel. The noisy loop's cost comes from resolving the noise at rtol 1e-8 (steps "
-           "do not cross its 5 ms sample times).", "",
-           "The ch7_nl3 pair (the loops of the fb.ch7.output_nl3 claims) is of another kind: "
-           "its observer (the series controller with integral action) has one fast real mode "
-           f"({rows['ch7_nl3_output']['fastest_mode'][0]:.4g} /s) and DP5 is stability-"
-           f"limited on it: {rows['ch7_nl3_output']['steps']} steps where the stability "
-           f"bound alone forces {rows['ch7_nl3_output']['dp5_stability_steps']:.0f}, "
-           f"against {rows['ch7_nl3_state']['steps']} for the state-feedback loop; the time "
-           f"ratio {ratios['ch7_nl3_output / ch7_nl3_state']:.1f} is "
-           f"{ratios['ch7_nl3_output per RHS / ch7_nl3_state per RHS']:.2f} per RHS (its "
-           "observer state map is dense) times the step ratio. Only an integrator stable on "
-           "that mode (linearly implicit / exponential in the controller's linear block) "
-           "would bring it near 2x; none is implemented. The other pairs' fastest modes are "
-           "the arm's deflection modes (|lambda| ~ 292 /s) in both loops: their extra steps "
-           "are accuracy steps, not stability steps."]
+    c7o, c7s = rows["ch7_nl3_output"], rows["ch7_nl3_state"]
+    md += ["", "Reading: " + READING.format(
+        fm=c7o["fastest_mode"][0], d_steps=c7o["dp5"]["steps"],
+        stab=c7o["dp5_stability_steps"], s_steps=c7s["dp5"]["steps"],
+        r_steps=c7o["radau"]["steps"], r_rhs=c7o["radau"]["rhs"], d_rhs=c7o["dp5"]["rhs"],
+        r_jac=c7o["radau"]["jacobians"], r_lu=c7o["radau"]["lu"],
+        t_d=c7o["dp5"]["median"], t_r=c7o["radau"]["median"], t_s=c7s["dp5"]["median"],
+        ratio_d=ratios["ch7_nl3_output / ch7_nl3_state (dp5)"],
+        ratio_b=med["ch7_nl3_output", best["ch7_nl3_output"]] / med[
+            "ch7_nl3_state", best["ch7_nl3_state"]],
+        per_rhs=ratios["ch7_nl3_output per RHS / ch7_nl3_state per RHS (dp5)"],
+        us_r=c7o["radau"]["us_per_rhs"], us_d=c7o["dp5"]["us_per_rhs"])]
     write_results("sim_output_feedback", out, "\n".join(md) + "\n")
     print("\n".join(md))
     return 0
+
+
+READING = (
+    "the compiled loop evaluates an observer-based controller's state map and torque law as "
+    "one map on one monomial tree and splits off the B H(xi) term (H evaluated once), so the "
+    "cost per RHS of the polynomial output-feedback loop is that of the state-feedback loop "
+    "plus the linear observer and the doubled state (the 'per RHS' ratios); for the linear, "
+    "cubic and quintic pairs the rest of the total ratio is the step count, spent in the "
+    "transient (the longer runs: in the second half the output loops take about as many "
+    "steps as the state loops), resolved at rtol 1e-8: accuracy steps, not stability steps "
+    "(their fastest modes are the arm's deflection modes, |lambda| ~ 292 /s, in both loops), "
+    "so DP5 stays the better integrator there.  The noisy loop's cost comes from resolving "
+    "the noise at rtol 1e-8 (steps do not cross its 5 ms sample times).\n\n"
+    "The ch7_nl3 pair (the loops of the fb.ch7.output_nl3 claims) is of another kind: its "
+    "observer (the series controller with integral action) has one fast real mode "
+    "({fm:.4g} /s) and DP5 is stability-limited on it: {d_steps} steps where the stability "
+    "bound alone forces {stab:.0f}, against {s_steps} for the state-feedback loop (time "
+    "ratio {ratio_d:.1f} = {per_rhs:.2f} per RHS times the RHS ratio).  Radau IIA, stable on "
+    "that mode, needs {r_steps} steps, {r_rhs} RHS evaluations (against {d_rhs}; "
+    "{r_jac} Jacobians, {r_lu} LU pairs) and {t_r:.3f} s against {t_d:.3f} s for DP5: the "
+    "output/state ratio with the best integrator for each loop is {ratio_b:.1f} (the target "
+    "is 2).  Where the rest goes: the Radau run costs {us_r:.1f} us per RHS evaluation "
+    "(RHS, Newton solves and factorisations together) against {us_d:.1f} us for DP5 on the "
+    "same loop, and the RHS of this observer loop (dense state map: 10 dense outputs on 431 "
+    "monomials) is itself several times the state loop's; and Radau at rtol 1e-8 takes "
+    "more steps than DP5 on the arm's lightly damped 292 /s modes (accuracy, not "
+    "stability), {r_steps} against the state loop's {s_steps}.")
 
 
 if __name__ == "__main__":

@@ -167,8 +167,10 @@ def test_ch7_observer_loop_matches_scipy_radau_and_dp5(ch7_output_loop):
     assert r6.n_steps < d6.n_steps / 2
 
 
+@pytest.mark.slow
 def test_batch_radau_matches_single_runs():
     # the batch kernel runs the same integrator: bitwise-equal trajectories per run
+    # (slow only on a cold numba cache: compiling the parallel batch kernel takes ~1 min)
     loop, _ = _stiff_linear_loop()
     X0 = np.array([[1.0, 0.0], [0.0, 1.0], [-0.5, 0.3]])
     b = simulate_batch(loop, t_final=2.0, x0=X0, dt_out=0.1, method="radau", threads=1)

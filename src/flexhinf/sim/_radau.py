@@ -199,12 +199,15 @@ def _factorise(J, h, LUr, pivr, LUc, pivc):
 
 
 @njit(cache=True)
-def _newton(t, z, h, Zs, sc, tol, LUr, pivr, LUc, pivc, fl, il, cw, scale, wk, W, F, dW,
-            ztmp, br, bc):
+def _newton(t, z, h, Zs, sc, tol, faccon, LUr, pivr, LUc, pivc, fl, il, cw, scale, wk, W, F,
+            dW, ztmp, br, bc):
     """Simplified Newton iteration for the collocation system (Zs: start in, solution out).
 
-    Returns (converged, n_iter, rate, min mass denominator of the last stage evaluations,
-    all evaluations finite, RHS evaluations)."""
+    ``faccon`` is RADAU5's carried contraction factor theta / (1 - theta) of the previous
+    iterations (H&W IV.8 (8.10)-(8.11)): the iteration stops when faccon ||dW|| < tol, so with
+    the factor of the previous step it may stop after one iteration (SciPy's variant always
+    takes two).  Returns (converged, n_iter, rate, faccon, min mass denominator of the last
+    stage evaluations, all evaluations finite, RHS evaluations)."""
     nz = z.shape[0]
     idn = wk.shape[0] - 1
     mr = MU_REAL / h
@@ -257,20 +260,20 @@ def _newton(t, z, h, Zs, sc, tol, LUr, pivr, LUc, pivc, fl, il, cw, scale, wk, W
             break
         if dnorm_old >= 0.0:
             rate = dnorm / dnorm_old if dnorm_old > 0.0 else np.inf
-        if rate >= 0.0 and (rate >= 1.0 or
-                            rate ** (NEWTON_MAXITER - k) / (1.0 - rate) * dnorm > tol):
-            break
+            if rate >= 0.99 or rate ** (NEWTON_MAXITER - k) / (1.0 - rate) * dnorm > tol:
+                break  # diverges, or is predicted not to converge within the iterations left
+            faccon = rate / (1.0 - rate)
         for s in range(3):
             for i in range(nz):
                 W[s, i] += dW[s, i]
         for s in range(3):
             for i in range(nz):
                 Zs[s, i] = RT_[s, 0] * W[0, i] + RT_[s, 1] * W[1, i] + RT_[s, 2] * W[2, i]
-        if dnorm == 0.0 or (rate >= 0.0 and rate / (1.0 - rate) * dnorm < tol):
+        if dnorm == 0.0 or faccon * dnorm < tol:
             converged = True
             break
         dnorm_old = dnorm
-    return converged, k + 1, rate, dmin, finite, nev
+    return converged, k + 1, rate, faccon, dmin, finite, nev
 
 
 @njit(cache=True)
@@ -369,6 +372,7 @@ def integrate_radau(fl, il, consts, z0, t0, tf, t_out, rtol, atol, h_max, max_st
     h_lu = -1.0  # step size of the current factorisations (-1: none)
     lu_ok = False
     newton_tol = max(10.0 * EPS / rtol, min(0.03, math.sqrt(rtol)))
+    faccon = 1.0  # contraction factor carried across Newton solves (RADAU5)
     have_poly = False  # Q, yold, t_prev, h_prev hold the last accepted step's polynomial
     t_prev = t0
     h_prev = 1.0
@@ -430,9 +434,10 @@ def integrate_radau(fl, il, consts, z0, t0, tf, t_out, rtol, atol, h_max, max_st
                 nlu += 1
                 h_lu = h
             if lu_ok:
-                converged, n_iter, rate, dtry, finite, nev = _newton(
-                    t, z, h, Zs, sc, newton_tol, LUr, pivr, LUc, pivc, fl, il, cw, scale, wk,
-                    W, F, dW, ztmp, br, bc)
+                faccon = max(faccon, EPS) ** 0.8  # RADAU5: relax the carried factor
+                converged, n_iter, rate, faccon, dtry, finite, nev = _newton(
+                    t, z, h, Zs, sc, newton_tol, faccon, LUr, pivr, LUc, pivc, fl, il, cw,
+                    scale, wk, W, F, dW, ztmp, br, bc)
                 nrhs += nev
             if converged or current_jac:
                 break
