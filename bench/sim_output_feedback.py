@@ -156,6 +156,47 @@ def fastest_mode(lp: ClosedLoop, z: np.ndarray, t: float) -> complex:
     return complex(lam[np.argmax(np.abs(lam))])
 
 
+def rhs_cost(lp: ClosedLoop, z: np.ndarray, n_calls: int = 200_000) -> dict[str, float]:
+    """Microseconds per compiled RHS evaluation (``_loop.loop_eval`` in a compiled loop at
+    the state z, median of 5), with and without the dynamic map [q; p] (its node count
+    zeroed in a copy of the header: what the rest of the loop costs)."""
+    import time
+
+    from numba import njit
+
+    from flexhinf.sim import _loop
+    from flexhinf.sim import _protocol as P_
+
+    @njit(cache=False)
+    def many(fl, il, consts, z, n):  # pragma: no cover - compiled
+        wk = np.zeros(_loop.work_size(il))
+        cw = _loop.make_consts(consts)
+        dz = np.empty(z.shape[0])
+        acc = 0.0
+        for k in range(n):
+            _loop.loop_eval(1e-3 * k / n, z, fl, il, cw, 1.0, dz, wk)
+            acc += dz[0]
+        return acc
+
+    fl, il, consts = lp.packed()
+    zz = np.ascontiguousarray(z, dtype=float)
+    out = {}
+    variants = {"rhs_us": il}
+    if il[P_.H_N_DPOLY] > 0:
+        il0 = il.copy()
+        il0[P_.H_N_DPOLY] = 0
+        variants["rhs_us_without_dynamic_map"] = il0
+    for name, ii in variants.items():
+        many(fl, ii, consts, zz, 10)
+        ts = []
+        for _ in range(5):
+            t = time.perf_counter()
+            many(fl, ii, consts, zz, n_calls)
+            ts.append(time.perf_counter() - t)
+        out[name] = 1e6 * statistics.median(ts) / n_calls
+    return out
+
+
 METHODS = ("dp5", "radau")
 PAIRS = {"linear": ("linear_output", "linear_state"),
          "linear_noise": ("linear_output_noise", "linear_state"),
@@ -216,6 +257,8 @@ def main() -> int:
         lam = fastest_mode(L[k], last[k, "dp5"].z_end, TF)
         row["fastest_mode"] = [lam.real, lam.imag]
         row["dp5_stability_steps"] = TF * abs(lam) / DP5_REAL_BOUND
+        if k.startswith("ch7"):
+            row["rhs_cost"] = rhs_cost(L[k], last[k, "dp5"].z_end)
         rows[k] = row
     out = {"benchmark": "output- vs state-feedback closed loops, 6-mode arm, 1 rad step, 10 s",
            "machine": environment(), "tolerances": {"rtol": RTOL, "atol": ATOL},
@@ -255,6 +298,14 @@ def main() -> int:
         md.append(f"| {k} | {r['status']} | {r['final_tip_error']:.2e} | "
                   f"{r['steps_second_half']} |")
     c7o, c7s = rows["ch7_nl3_output"], rows["ch7_nl3_state"]
+    md += ["", "Cost of one compiled RHS evaluation alone (`_loop.loop_eval` in a compiled "
+           "loop, 200,000 calls, median of 5), and without the dynamic map [q; p] (its node "
+           "count zeroed):", "", "| loop | us per RHS | us per RHS without the dynamic map |",
+           "|---|---|---|"]
+    for k in ("ch7_nl3_state", "ch7_nl3_output"):
+        rc = rows[k]["rhs_cost"]
+        wo = rc.get("rhs_us_without_dynamic_map")
+        md.append(f"| {k} | {rc['rhs_us']:.2f} | {'-' if wo is None else f'{wo:.2f}'} |")
     md += ["", "Reading: " + READING.format(
         fm=c7o["fastest_mode"][0], d_steps=c7o["dp5"]["steps"],
         stab=c7o["dp5_stability_steps"], s_steps=c7s["dp5"]["steps"],
@@ -265,7 +316,12 @@ def main() -> int:
         ratio_b=med["ch7_nl3_output", best["ch7_nl3_output"]] / med[
             "ch7_nl3_state", best["ch7_nl3_state"]],
         per_rhs=ratios["ch7_nl3_output per RHS / ch7_nl3_state per RHS (dp5)"],
-        us_r=c7o["radau"]["us_per_rhs"], us_d=c7o["dp5"]["us_per_rhs"])]
+        us_r=c7o["radau"]["us_per_rhs"], us_d=c7o["dp5"]["us_per_rhs"],
+        rhs_ratio=c7o["radau"]["rhs"] / c7s["dp5"]["rhs"],
+        cost_ratio=(c7o["radau"]["median"] / c7o["radau"]["rhs"])
+        / (c7s["dp5"]["median"] / c7s["dp5"]["rhs"]),
+        us_o=c7o["rhs_cost"]["rhs_us"], us_s=c7s["rhs_cost"]["rhs_us"],
+        us_o0=c7o["rhs_cost"]["rhs_us_without_dynamic_map"])]
     write_results("sim_output_feedback", out, "\n".join(md) + "\n")
     print("\n".join(md))
     return 0
@@ -292,10 +348,20 @@ READING = (
     "output/state ratio with the best integrator for each loop is {ratio_b:.1f} (the target "
     "is 2).  Where the rest goes: the Radau run costs {us_r:.1f} us per RHS evaluation "
     "(RHS, Newton solves and factorisations together) against {us_d:.1f} us for DP5 on the "
-    "same loop, and the RHS of this observer loop (dense state map: 10 dense outputs on 431 "
-    "monomials) is itself several times the state loop's; and Radau at rtol 1e-8 takes "
-    "more steps than DP5 on the arm's lightly damped 292 /s modes (accuracy, not "
-    "stability), {r_steps} against the state loop's {s_steps}.")
+    "same loop, so the best ratio {ratio_b:.1f} is {rhs_ratio:.2f} (RHS evaluations, "
+    "Radau on the output loop / DP5 on the state loop) times {cost_ratio:.2f} (time per "
+    "evaluation).  The RHS count: Radau at rtol 1e-8 is accuracy-limited by the arm's "
+    "lightly damped 292 /s modes and takes more steps there than DP5 ({r_steps} against "
+    "the state loop's {s_steps}), about 7 evaluations per step (2 Newton iterations of 3 "
+    "stages, the new f, the output samples, the Jacobians).  The time per evaluation: one "
+    "RHS of this observer loop costs {us_o:.2f} us against {us_s:.2f} us for the state "
+    "loop, and {us_o0:.2f} us without its dynamic map: the map (10 dense outputs on 431 "
+    "monomials of [y, xi], 4310 multiply-adds per evaluation, the dense state map of the "
+    "series observer) is most of it.  Evaluating those outputs four at a time in registers "
+    "(the same sums in the same order) measured no faster and was not kept; a reordered "
+    "(SIMD) sum would change DP5's results at rounding level, and with them the pinned "
+    "claim values.  Reaching 2x needs a cheaper observer map (fewer monomials: a design "
+    "property) on top of the implicit integrator.")
 
 
 if __name__ == "__main__":

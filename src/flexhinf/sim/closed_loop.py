@@ -16,7 +16,9 @@ A :class:`ClosedLoop` is assembled from
 
 :func:`simulate` integrates one run, :func:`simulate_batch` many (initial states and/or
 reference scalings) in compiled code on numba threads.  Both use the Dormand-Prince 5(4)
-integrator of :mod:`flexhinf.sim._loop` with the stated tolerances; divergence (non-finite
+integrator of :mod:`flexhinf.sim._loop` (``method="dp5"``, the default) or, opt-in, the
+implicit Radau IIA (5) of :mod:`flexhinf.sim._radau` (``method="radau"``, for loops with fast
+controller modes) with the stated tolerances; divergence (non-finite
 state, state beyond ``divergence_bound``, step-size underflow) is a status, never an
 exception, and ``max_steps`` bounds the work so that no run can hang.
 """
