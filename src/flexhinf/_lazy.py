@@ -8,6 +8,8 @@ from its submodule the first time it is used (``from flexhinf.hji import solve_h
 from __future__ import annotations
 
 import importlib
+import sys
+import types
 from collections.abc import Callable, Mapping
 from typing import Any
 
@@ -43,6 +45,37 @@ def lazy_exports(package: str, exports: Mapping[str, str]
         return sorted(set(importlib.import_module(package).__dict__) | set(table))
 
     return __getattr__, __dir__
+
+
+class _ShadowGuard(types.ModuleType):
+    """Module type of a package whose public function ``name`` lives in the submodule of
+    the same name (see :func:`guard_shadowed`)."""
+
+    _shadowed: frozenset[str] = frozenset()
+
+    def __setattr__(self, attr: str, value: Any) -> None:
+        if (attr in self._shadowed and isinstance(value, types.ModuleType)
+                and value.__name__ == f"{self.__name__}.{attr}"):
+            value = getattr(value, attr)  # the function, not its module
+        super().__setattr__(attr, value)
+
+
+def guard_shadowed(package: str, names: tuple[str, ...]) -> None:
+    """Keep the lazily re-exported functions ``names`` of ``package`` from being shadowed
+    by the submodules of the same name.
+
+    Importing submodule ``package.name`` makes the import system bind the *module* as
+    attribute ``name`` of the package (``setattr(package, name, module)``), which would hide
+    the function ``package.name.name`` that the package re-exports under that name.  The
+    package's module type is switched to one whose ``__setattr__`` binds the function
+    instead, so the function stays the package attribute whichever is imported first, and
+    the submodule need not be imported with the package (it was, eagerly, to win that
+    race).  ``import package.name as m`` then gives the function too, as it did when the
+    package bound the function eagerly; ``sys.modules["package.name"]`` is the module.
+    """
+    mod = sys.modules[package]
+    mod.__class__ = _ShadowGuard
+    mod._shadowed = frozenset(names)  # type: ignore[attr-defined]
 
 
 class _DeferredModule:

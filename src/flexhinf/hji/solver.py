@@ -55,6 +55,7 @@ import math
 import time
 from collections.abc import Mapping
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -66,14 +67,16 @@ from ..exceptions import (
     ProblemTooLargeError,
     SpecError,
 )
-from ..series import PolyMap, Series
 from ..series.monomials import MAX_DEGREE, count, derivative_table, parent_table
-from ..series.series import CHUNK_ELEMENTS, block_contract, block_gradient, block_mul
+from ..series.series import CHUNK_ELEMENTS, Series, block_contract, block_gradient, block_mul
 from ..validation import as_float_array, check_scalar
 from . import _riccati
 from ._riccati import RiccatiResult
 from .lie import LieSolver
 from .problem import HJIProblem, quadratic_block
+
+if TYPE_CHECKING:  # (imported where used: the JSON summary of ``flexhinf hji`` needs none)
+    from ..series.polymap import PolyMap
 
 CONVENTION = (
     "x' = f(x, u, w); z = [h(x); u]; L = |h(x)|^2 + |u|^2 - gamma^2 |w|^2 (weights folded in "
@@ -226,17 +229,23 @@ class HJIResult:
         """u*(x) as a :class:`~flexhinf.series.PolyMap` (optionally truncated)."""
         s = self.control if order is None else self.control.truncate(order)
         e, c = s.to_monomials()
+        from ..series.polymap import PolyMap
+
         return PolyMap(e, c, self.state_names)
 
     def disturbance_map(self, order: int | None = None) -> PolyMap:
         """w*(x) as a PolyMap."""
         s = self.disturbance if order is None else self.disturbance.truncate(order)
         e, c = s.to_monomials()
+        from ..series.polymap import PolyMap
+
         return PolyMap(e, c, self.state_names)
 
     def value_map(self) -> PolyMap:
         """V(x) as a PolyMap (one output)."""
         e, c = self.value.to_monomials()
+        from ..series.polymap import PolyMap
+
         return PolyMap(e, c, self.state_names)
 
     def u(self, x: ArrayLike) -> np.ndarray:

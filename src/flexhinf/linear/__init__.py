@@ -7,17 +7,14 @@ The names are imported from their submodules on first use (PEP 562)."""
 
 from typing import TYPE_CHECKING
 
-from .._lazy import lazy_exports
-
-# ``internal_model`` is both a submodule and the function it defines: imported here, so
-# that importing the submodule first cannot shadow the function (the module is light).
-from .internal_model import internal_model
+from .._lazy import guard_shadowed, lazy_exports
 
 #: public name -> submodule that defines it
 _EXPORTS = {
     "balanced_realization": "balance", "hankel_singular_values": "balance",
     "select_modes": "mode_selection", "hinf_norm": "norms",
     "hinf_output_feedback": "output_feedback",
+    "internal_model": "internal_model",
     "closed_loop": "regulator", "design_regulator": "regulator",
     "robust_regulator": "regulator",
     "optimal_gamma": "riccati", "solve_hinf_riccati": "riccati",
@@ -25,9 +22,14 @@ _EXPORTS = {
 }
 
 __getattr__, __dir__ = lazy_exports(__name__, _EXPORTS)
+# ``internal_model`` is both a submodule and the function it defines: the function stays
+# the package attribute even when the submodule is imported first (it is no longer
+# imported with the package: ``flexhinf hji`` does not need it)
+guard_shadowed(__name__, ("internal_model",))
 
 if TYPE_CHECKING:  # the same names, for type checkers and IDEs
     from .balance import balanced_realization, hankel_singular_values
+    from .internal_model import internal_model
     from .mode_selection import select_modes
     from .norms import hinf_norm
     from .output_feedback import hinf_output_feedback

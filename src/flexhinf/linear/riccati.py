@@ -174,15 +174,18 @@ def _gamma_value(gamma: object) -> float:
     return g
 
 
-@dataclass(frozen=True)
 class _Attempt:
-    ok: bool
-    reason: str
-    P: NDArray[np.float64] | None = None
-    residual: float = math.nan
-    margin: float = math.nan
-    fstar_eigs: NDArray[np.complex128] | None = None
-    min_eig: float = math.nan
+    """Outcome of one Riccati solve at a fixed gamma (private; a plain class, not a
+    dataclass: creating a dataclass costs about 1 ms at import, on every ``flexhinf hji``)."""
+
+    __slots__ = ("ok", "reason", "P", "residual", "margin", "fstar_eigs", "min_eig")
+
+    def __init__(self, ok: bool, reason: str, P: NDArray[np.float64] | None = None,
+                 residual: float = math.nan, margin: float = math.nan,
+                 fstar_eigs: NDArray[np.complex128] | None = None,
+                 min_eig: float = math.nan) -> None:
+        self.ok, self.reason, self.P, self.residual = ok, reason, P, residual
+        self.margin, self.fstar_eigs, self.min_eig = margin, fstar_eigs, min_eig
 
 
 def _attempt(F, G, K, J, gamma: float, *, check_rtol: float) -> _Attempt:

@@ -12,7 +12,6 @@ substitution matrix or ``d n^(d+1)`` for the Kronecker (tensor) form.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
 from functools import cache
 
 import numpy as np
@@ -22,16 +21,26 @@ from . import _kernels as K
 from .monomials import down_table, exponents, float_exponents
 
 
-@dataclass(frozen=True)
 class RotationPlan:
-    """Factorisation ``Z = G_1 ... G_K D`` (``rotations[k] = (r, 2x2 matrix of G_k)``)."""
+    """Factorisation ``Z = G_1 ... G_K D`` (``rotations[k] = (r, 2x2 matrix of G_k)``).
 
-    n: int
-    rotations: tuple[tuple[int, np.ndarray], ...]
-    diag: np.ndarray
-    #: (adjoint, degree) -> the binary-form matrices of every rotation (see
-    #: :func:`rotation_matrices`), filled on first use
-    _smats: dict = field(default_factory=dict, compare=False, repr=False)
+    An internal helper of :class:`flexhinf.hji.lie.LieSolver`, not a result object: a plain
+    class (creating a dataclass costs about 1 ms at import, on every ``flexhinf hji``).
+    """
+
+    __slots__ = ("n", "rotations", "diag", "_smats")
+
+    def __init__(self, n: int, rotations: tuple[tuple[int, np.ndarray], ...],
+                 diag: np.ndarray) -> None:
+        self.n = n
+        self.rotations = rotations
+        self.diag = diag
+        #: (adjoint, degree) -> the binary-form matrices of every rotation (see
+        #: :func:`rotation_matrices`), filled on first use
+        self._smats: dict = {}
+
+    def __repr__(self) -> str:
+        return f"RotationPlan(n={self.n}, {len(self.rotations)} rotations)"
 
 
 def givens_plan(Z: np.ndarray, *, tol: float = 0.0) -> RotationPlan:

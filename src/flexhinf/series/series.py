@@ -15,7 +15,6 @@ table (:func:`flexhinf.series.monomials.product_table`).
 
 from __future__ import annotations
 
-import string
 from collections.abc import Callable, Sequence
 from typing import TypeAlias, Union
 
@@ -32,6 +31,9 @@ from .monomials import (
     product_table,
     rank,
 )
+
+#: einsum subscripts (``string.ascii_lowercase``, without importing :mod:`string`)
+_LETTERS = "abcdefghijklmnopqrstuvwxyz"
 
 Block = np.ndarray | None
 #: what arithmetic with a :class:`Series` accepts: another series or a constant array / number
@@ -521,7 +523,7 @@ class Series:
         """Sum over the last component axis of the elementwise product."""
         if self.shape[-1:] != other.shape[-1:]:
             raise ValueError(f"dot of shapes {self.shape} and {other.shape}")
-        letters = string.ascii_lowercase
+        letters = _LETTERS
         la = letters[:len(self.shape) - 1] + "z"
         lb = letters[len(self.shape) - 1:len(self.shape) - 1 + len(other.shape) - 1] + "z"
         return self.contract(other, f"{la},{lb}->{la[:-1]}{lb[:-1]}")
