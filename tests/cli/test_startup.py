@@ -62,7 +62,8 @@ def test_subcommand_help_imports_only_its_module():
             "print('CLI', sorted(m for m in sys.modules if m.startswith('flexhinf.cli.')))")
     res = _loaded_after(code)
     line = next(ln for ln in res["stdout"].splitlines() if ln.startswith("CLI"))
-    assert line == "CLI ['flexhinf.cli._common', 'flexhinf.cli.hji']"
+    assert line == ("CLI ['flexhinf.cli._common', 'flexhinf.cli._fastargs', "
+                    "'flexhinf.cli._parser', 'flexhinf.cli.hji']")
     assert not res["modules"] & set(HEAVY)
 
 
@@ -95,6 +96,12 @@ NOT_ON_NPZ_PATH = (
     "flexhinf.hji.measurement",  # only with --measure / a [measurement] table
     "flexhinf.cli.model", "flexhinf.cli.hinf", "flexhinf.cli.sweep", "flexhinf.cli.reproduce",
     "flexhinf.cli.design", "flexhinf.cli.simulate", "flexhinf.cli.hji_measure",
+    # removed in the second start-up pass (startup2):
+    "argparse", "gettext", "locale", "flexhinf.cli._parser",  # a plain command line is
+    # read by flexhinf.cli._fastargs
+    "flexhinf.linear.internal_model",  # was imported by flexhinf.linear's __init__
+    "flexhinf.series.polymap",  # only for --eval / --output / the text format
+    "string",  # series.series spelled string.ascii_lowercase
 )
 
 
@@ -222,3 +229,140 @@ def test_hji_large_npz_solves_without_numba(tmp_path):
     for k in a.files:
         scale = np.max(np.abs(b[k]))
         np.testing.assert_allclose(a[k], b[k], rtol=0, atol=1e-12 * scale)
+
+
+# -------------------------------------------------------- the argparse-free fast path
+#: command lines flexhinf.cli._fastargs reads itself; reference: argparse's namespace for
+#: the same command line (build_parser, the parser it stands in for)
+FAST_LINES = [
+    ["hji", "p.npz", "--order", "4"],
+    ["hji", "p.npz", "--order", "3", "--format", "json"],
+    ["hji", "--order", "3", "p.npz", "--format", "text"],
+    ["hji", "--order=3", "p.npz", "--gamma=2.5", "--max-terms", "7"],
+    ["--debug", "hji", "p.mat", "--order", "2", "--gamma", "inf", "--force"],
+    ["--debug", "--debug", "hji", "p.npz", "--order", "2", "--gamma", "1e3"],
+    ["hji", "p.npz", "--order", "2", "--var", "A=Amat", "--var", "F2=N2",
+     "--spec-convention", "ppr"],
+    ["hji", "p.npz", "--order", "2", "--output", "o.mat", "--convention", "kronecker",
+     "--eval", "pts.json", "--allow-coupling-failure"],
+    ["hji", "p.npz", "--order", "2", "--export-c", "c", "--export-m", "m", "--export-py",
+     "py", "--prefix", "ctl"],
+    ["hji", "p.npz", "--order", "2", "--order", "5", "--format", "json", "--format", "text"],
+    ["hji", "", "--order", "1"],
+]
+
+#: command lines it must hand to argparse (help, abbreviations, negative values, nargs,
+#: bad or missing values, extra arguments, other commands, top-level options)
+SLOW_LINES = [
+    ["hji", "--help"], ["hji", "-h"], ["hji", "p.npz", "--order", "3", "-h"],
+    ["hji", "p.npz", "--ord", "3"], ["hji", "p.npz", "--order", "-3"],
+    ["hji", "p.npz", "--order", "3", "--gamma", "-1"], ["hji", "p.npz", "--order=-3"],
+    ["hji", "p.npz", "--order", "x"], ["hji", "p.npz", "--order", "3", "--format", "xml"],
+    ["hji", "p.npz"], ["hji", "--order", "3"], ["hji", "p.npz", "q.npz", "--order", "3"],
+    ["hji", "p.npz", "--order"], ["hji", "p.npz", "--order", "3", "--measure"],
+    ["hji", "p.npz", "--order", "3", "--measure", "m.toml"],
+    ["hji", "p.npz", "--order", "3", "--", "x"], ["hji", "-", "--order", "3"],
+    ["hji", "p.npz", "--order", "3", "--force=1"], ["hji", "p.npz", "--order", "3", "--debug"],
+    ["--version", "hji"], ["--debu", "hji", "p.npz", "--order", "3"], ["hji"], [],
+    ["model", "--modes", "2"], ["design", "--help"], ["--help"],
+]
+
+
+@pytest.mark.parametrize("argv", FAST_LINES, ids=" ".join)
+def test_fast_parse_equals_argparse(argv):
+    from flexhinf.cli import _command_of
+    from flexhinf.cli._fastargs import fast_parse
+    from flexhinf.cli._parser import build_parser as full_parser
+
+    fast = fast_parse(argv, _command_of(argv))
+    assert fast is not None, argv
+    ref = full_parser().parse_args(argv)  # every command's parser, as before
+    assert vars(fast) == vars(ref)
+    assert fast.func is ref.func
+
+
+@pytest.mark.parametrize("argv", SLOW_LINES, ids=lambda a: " ".join(a) or "(empty)")
+def test_fast_parse_hands_the_rest_to_argparse(argv):
+    from flexhinf.cli import _command_of
+    from flexhinf.cli._fastargs import fast_parse
+
+    assert fast_parse(argv, _command_of(argv)) is None
+
+
+def test_fast_path_help_and_errors_are_argparse_s(capsys):
+    """A command line the fast path does not take gets argparse's help / usage error, the
+    same as with every command's parser built (exit 0 / 2, same text)."""
+    from flexhinf.cli import main
+    from flexhinf.cli._parser import build_parser as full_parser
+
+    for argv, code in ((["hji", "--help"], 0), (["hji", "p.npz", "--order", "x"], 2),
+                       (["hji", "p.npz", "--ord", "3", "--format", "xml"], 2)):
+        assert main(argv) == code
+        got = capsys.readouterr()
+        with pytest.raises(SystemExit) as exc:
+            full_parser().parse_args(argv)
+        assert exc.value.code == code
+        ref = capsys.readouterr()
+        assert (got.out, got.err) == (ref.out, ref.err)
+
+
+def test_help_output_unchanged_by_the_split():
+    """``flexhinf --help`` (stub parsers) equals the full parser's help, and the hji
+    sub-parser built alone (no stubs) has the same help as inside the full parser."""
+    from flexhinf.cli._parser import build_parser as full_parser
+
+    def hji_help(parser):
+        sub = next(a for a in parser._actions if a.dest == "command")
+        return sub.choices["hji"].format_help()
+
+    assert hji_help(full_parser(("hji",), stubs=False)) == hji_help(full_parser())
+
+
+def test_internal_model_not_shadowed_by_its_submodule():
+    """flexhinf.linear.internal_model is the function whichever is imported first (the
+    package no longer imports the submodule eagerly)."""
+    code = ("import sys, types\nimport flexhinf.linear as L\n"
+            "assert 'flexhinf.linear.internal_model' not in sys.modules\n"
+            "import flexhinf.linear.internal_model\n"
+            "from flexhinf.linear.internal_model import internal_model as f\n"
+            "assert L.internal_model is f and not isinstance(L.internal_model, types.ModuleType)\n"
+            "from flexhinf.linear import internal_model\nassert internal_model is f\n"
+            "print('OK')")
+    assert _loaded_after(code)["stdout"].startswith("OK")
+    code2 = ("import types\nfrom flexhinf.linear.regulator import design_regulator\n"
+             "import flexhinf.linear as L\nassert callable(L.internal_model)\n"
+             "assert not isinstance(L.internal_model, types.ModuleType)\nprint('OK')")
+    assert _loaded_after(code2)["stdout"].startswith("OK")
+
+
+#: the dataclasses created on the ``flexhinf hji p.npz --format json`` path: the public
+#: result / problem objects only (creating one costs about 1 ms; private helpers such as
+#: linear.riccati._Attempt and series.linsub.RotationPlan are plain classes)
+HJI_PATH_DATACLASSES = {
+    "flexhinf.linear.riccati.RiccatiResult", "flexhinf.linear.riccati.GammaResult",
+    "flexhinf.hji.problem.HJIProblem", "flexhinf.hji.solver.SizeEstimate",
+    "flexhinf.hji.solver.ResidualReport", "flexhinf.hji.solver.HJIResult",
+    "flexhinf.hji.spec_files.ArrayFile", "flexhinf.hji.kron_spec.LoadedSpec",
+}
+
+
+def test_hji_npz_path_creates_only_public_dataclasses(tmp_path):
+    rng = np.random.default_rng(2)
+    n = 3
+    spec = tmp_path / "p.npz"
+    np.savez(spec, A=rng.standard_normal((n, n)) - 2 * np.eye(n),
+             F2=rng.standard_normal((n, n**2)) / n, B=rng.standard_normal((n, 1)),
+             Q=np.eye(n), R=np.eye(1))
+    code = ("import contextlib, dataclasses, io, json, sys\nfrom flexhinf.cli import main\n"
+            "with contextlib.redirect_stdout(io.StringIO()):\n"
+            f"    assert main(['hji', {str(spec)!r}, '--order', '3', '--format', 'json']) == 0\n"
+            "found = sorted(f'{m}.{k}' for m, mod in list(sys.modules.items())\n"
+            "               if m.startswith('flexhinf') and mod is not None\n"
+            "               for k, v in vars(mod).items() if isinstance(v, type)\n"
+            "               and dataclasses.is_dataclass(v) and v.__module__ == m)\n"
+            "print('DC', json.dumps(found))")
+    out = _loaded_after(code)["stdout"]
+    line = next(ln for ln in out.splitlines() if ln.startswith("DC"))
+    found = set(json.loads(line[3:]))
+    assert found <= HJI_PATH_DATACLASSES, sorted(found - HJI_PATH_DATACLASSES)
+    assert {"flexhinf.hji.solver.HJIResult", "flexhinf.linear.riccati.RiccatiResult"} <= found

@@ -15,14 +15,15 @@ which prints the full traceback instead.
 
 from __future__ import annotations
 
-import argparse
-import importlib
 import os
 import sys
-from collections.abc import Iterable, Sequence
+from collections.abc import Sequence
+from typing import TYPE_CHECKING, Any
 
-from .._version import __version__
 from ..exceptions import FlexhinfError
+
+if TYPE_CHECKING:
+    from ._parser import build_parser as build_parser
 
 #: modules of this package that provide commands (each defines ``register``)
 COMMAND_MODULES = ("model", "hinf", "hji", "sweep", "reproduce", "design", "simulate")
@@ -75,65 +76,15 @@ def _help_width() -> int:
     return (columns or 80) - 2
 
 
-class _HelpFormatter(argparse.HelpFormatter):
-    """:class:`argparse.HelpFormatter` with the width of :func:`_help_width`."""
+def __getattr__(name: str) -> Any:
+    """``build_parser`` and the help formatters live in :mod:`flexhinf.cli._parser`
+    (imported on first use: a command line parsed by :mod:`flexhinf.cli._fastargs` needs
+    no :mod:`argparse`)."""
+    if name in ("build_parser", "_HelpFormatter", "_RawDescriptionHelpFormatter", "_Parser"):
+        from . import _parser
 
-    def __init__(self, prog: str, indent_increment: int = 2, max_help_position: int = 24,
-                 width: int | None = None) -> None:
-        super().__init__(prog, indent_increment, max_help_position,
-                         _help_width() if width is None else width)
-
-
-class _RawDescriptionHelpFormatter(_HelpFormatter, argparse.RawDescriptionHelpFormatter):
-    """:class:`argparse.RawDescriptionHelpFormatter` with the width of :func:`_help_width`."""
-
-
-class _Parser(argparse.ArgumentParser):
-    """An :class:`argparse.ArgumentParser` whose default formatter is :class:`_HelpFormatter`
-    (the sub-command parsers are made with this class too)."""
-
-    def __init__(self, *args: object, **kwargs: object) -> None:
-        kwargs.setdefault("formatter_class", _HelpFormatter)
-        super().__init__(*args, **kwargs)  # type: ignore[arg-type]
-
-
-def build_parser(commands: Iterable[str] | None = None) -> argparse.ArgumentParser:
-    """The top-level argument parser.
-
-    ``commands``: the commands whose full parsers are built (their modules imported);
-    the others are listed with their help line only.  None (default): every command.
-    """
-    parser = _Parser(
-        prog="flexhinf",
-        description="Flexible-link manipulator models and linear / nonlinear H-infinity control.",
-        epilog=EXIT_STATUS_HELP,
-        formatter_class=_RawDescriptionHelpFormatter,
-    )
-    parser.add_argument("--version", action="version", version=f"flexhinf {__version__}")
-    parser.add_argument("--debug", action="store_true",
-                        help="on an error, print the full Python traceback")
-    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
-    wanted = set(COMMANDS) if commands is None else set(commands)
-    modules = {COMMANDS[c][0] for c in wanted if c in COMMANDS}
-    full = {c for c, (m, _) in COMMANDS.items() if m in modules}  # a module registers all
-    registered: set[str] = set()
-    for name, (module, help_text) in COMMANDS.items():
-        if name in registered:  # registered by the module of an earlier command
-            continue
-        if name not in full:
-            sub.add_parser(name, help=help_text)
-            registered.add(name)
-            continue
-        try:
-            mod = importlib.import_module(f"{__name__}.{module}")
-        except ModuleNotFoundError as exc:  # command group not built yet
-            if exc.name != f"{__name__}.{module}":
-                raise
-            continue
-        before = set(sub.choices)
-        mod.register(sub)
-        registered |= set(sub.choices) - before
-    return parser
+        return getattr(_parser, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 def _command_of(argv: Sequence[str]) -> str | None:
@@ -165,14 +116,21 @@ def main(argv: Sequence[str] | None = None) -> int:
     """
     argv = list(sys.argv[1:] if argv is None else argv)
     command = _command_of(argv)
-    parser = build_parser(() if command is None else (command,))
-    try:
-        args = parser.parse_args(argv)
-    except SystemExit as exc:  # --help / --version (0) or a usage error (2)
-        return exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 2)
-    if not getattr(args, "func", None):
-        parser.print_help()
-        return 2
+    from ._fastargs import fast_parse
+
+    args: Any = fast_parse(argv, command)
+    if args is None:  # anything but a plain command line of a fast command: argparse
+        from ._parser import build_parser
+
+        parser = build_parser(() if command is None else (command,),
+                              stubs=command is None)
+        try:
+            args = parser.parse_args(argv)
+        except SystemExit as exc:  # --help / --version (0) or a usage error (2)
+            return exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 2)
+        if not getattr(args, "func", None):
+            parser.print_help()
+            return 2
     debug = bool(getattr(args, "debug", False))
     try:
         return int(args.func(args) or 0)

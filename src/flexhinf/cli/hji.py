@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import argparse
 import json
 import math
 import sys
@@ -14,6 +13,8 @@ from ..exceptions import ArgumentError, OutputPathError, ShapeError
 from ._common import dump_json
 
 if TYPE_CHECKING:
+    import argparse
+
     import numpy as np
 
     from ..series import PolyMap, Series
