@@ -246,35 +246,35 @@ def _lie_structure(exps, term):
                              np.minimum(ex, term.shape[2] - 1)], 0)
     dd = np.zeros((N, n + 1), dtype=np.int64)
     dd[:, 1:] = np.cumsum(np.where(ok, prev - tt, 0), axis=1)
-    rows, gs, fac, pair_i, pair_j = [], [], [], [], []
-    b_all = np.arange(N, dtype=np.int64)
-    for j in range(1, n):
-        sel = np.nonzero(ex[:, j] >= 1)[0]
-        if sel.size == 0:
-            continue
-        dj = term[j, s[sel, j] - 1, ex[sel, j] - 1] - tt[sel, j]
-        for i in range(j):
-            di = term[i, s[sel, i], ex[sel, i] + 1] - tt[sel, i]
-            g = b_all[sel] + di + (dd[sel, j] - dd[sel, i + 1]) + dj
-            rows.append(sel)
-            gs.append(g)
-            fac.append((ex[sel, i] + 1).astype(float))
-            pair_i.append(np.full(sel.size, i))
-            pair_j.append(np.full(sel.size, j))
-    def cat(x, dt):
-        return np.concatenate(x) if x else np.zeros(0, dtype=dt)
-
-    rows, gs = cat(rows, np.int64), cat(gs, np.int64)
-    fac, pi, pj = cat(fac, float), cat(pair_i, np.int64), cat(pair_j, np.int64)
+    # every pair i < j at once (j outer, i inner: the order of the entries, which fixes
+    # the order of the sums in np.add.at): arrays (pairs, N), masked by beta_j >= 1 and
+    # flattened row by row -- the entries of a loop over j, i and the selected b in turn
+    pj_, pi_ = np.nonzero(np.tri(n, n, -1, dtype=bool))  # (j, i), j ascending, then i
+    mask = ex[:, pj_].T >= 1
+    top = term.shape[1] - 1
+    dj = (term[pj_[:, None], np.maximum(s[:, pj_].T - 1, 0),
+               np.maximum(ex[:, pj_].T - 1, 0)] - tt[:, pj_].T)
+    di = (term[pi_[:, None], s[:, pi_].T, np.minimum(ex[:, pi_].T + 1, top)]
+          - tt[:, pi_].T)
+    g2 = np.arange(N, dtype=np.int64)[None, :] + di + (dd[:, pj_].T - dd[:, pi_ + 1].T) + dj
+    rows = np.broadcast_to(np.arange(N, dtype=np.int64), mask.shape)[mask]
+    gs = g2[mask]
+    fac = (ex[:, pi_].T + 1).astype(float)[mask]
+    pi = np.broadcast_to(pi_.astype(np.int64)[:, None], mask.shape)[mask]
+    pj = np.broadcast_to(pj_.astype(np.int64)[:, None], mask.shape)[mask]
     weight = ex @ np.arange(n)
     levels = []
     order = np.argsort(weight[rows], kind="stable")
     rows, gs, fac, pi, pj = rows[order], gs[order], fac[order], pi[order], pj[order]
     wr = weight[rows]
-    for w in _distinct(weight):
-        members = np.nonzero(weight == w)[0]
-        lo, hi = np.searchsorted(wr, [w, w + 1])
-        levels.append((members, rows[lo:hi], gs[lo:hi], fac[lo:hi], pi[lo:hi], pj[lo:hi]))
+    by_weight = np.argsort(weight, kind="stable")  # the members of each level, ascending
+    ws = weight[by_weight]
+    w = np.asarray(_distinct(weight), dtype=np.int64)
+    mb = np.searchsorted(ws, np.stack([w, w + 1], axis=1)).tolist()  # all levels at once
+    rb = np.searchsorted(wr, np.stack([w, w + 1], axis=1)).tolist()
+    for (m0, m1), (lo, hi) in zip(mb, rb):
+        levels.append((by_weight[m0:m1], rows[lo:hi], gs[lo:hi], fac[lo:hi], pi[lo:hi],
+                       pj[lo:hi]))
     st = (ex, levels)
     _remember(_lie_cache, key, (exps, term, st))
     return st
