@@ -85,7 +85,11 @@ def test_dependencies_by_definition(n, d):
     e = exponents(n, d).astype(np.int64)
     KN._lie_cache.clear()
     _, levels = KN._lie_structure(exponents(n, d), term_table(n, d))
+    w = e @ np.arange(n)
+    assert sorted(np.concatenate([lv[0] for lv in levels]).tolist()) == list(range(e.shape[0]))
     for members, rows, gs, fac, pi, pj in levels:
+        assert np.unique(w[members]).size == 1 and np.isin(rows, members).all()
+        assert np.all(w[gs] < w[members[0]])  # every dependency is of a smaller weight
         for b, g, f, i, j in zip(rows, gs, fac, pi, pj):
             assert i < j and e[b, j] >= 1
             moved = e[b].copy()
