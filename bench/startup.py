@@ -25,7 +25,10 @@ Both source trees are byte-compiled first (``python -m compileall``), as an inst
 package is: with ``PYTHONDONTWRITEBYTECODE`` set (it is on the shared machine) or a fresh
 ``git archive`` tree, every process would otherwise compile every module from source
 (tens of ms).  The floor of the machine is measured beside: ``python -c "import numpy"``
-(OpenBLAS and NumPy's own import), which no NumPy program can beat.
+(OpenBLAS and NumPy's own import), which no NumPy program can beat, with the two rows
+below it: ``python -c pass`` (the interpreter alone) and ``python -S -c "import numpy"``
+(NumPy without the ``site`` start-up; the site-packages folder put on ``sys.path`` by
+hand).  Each case's distance above the floor (its median minus the floor's) is tabled.
 
 Writes bench/results/startup.json and startup.md (bench/_common.py).
 
@@ -58,6 +61,11 @@ from hji import random_problem  # noqa: E402
 PPR_WHOLE_PROCESS = {(4, 4): 0.17, (12, 4): 0.47, (18, 4): 1.02}
 #: label of the floor row: a process that only imports NumPy
 FLOOR = "python -c 'import numpy' (floor)"
+#: the rows below the floor: an empty interpreter, and NumPy's import without ``site``
+#: (``-S``; the venv's site-packages put on ``sys.path`` by hand, as site would)
+PASS_FLOOR = "python -c pass"
+NOSITE_FLOOR = "python -S -c 'import numpy'"
+FLOORS = (PASS_FLOOR, NOSITE_FLOOR, FLOOR)
 #: PPR in-process solve quoted in issue 13 (a lower bound of its whole process)
 PPR_IN_PROCESS = {(18, 6): 478.6}
 ISSUE_SOURCE = ("issue 13 ('The HJI solver as a product'), section 'Why': PPR (Octave 7.3, "
@@ -274,7 +282,7 @@ def main() -> int:
     specs = Path(tmp.name) / "specs"
     specs.mkdir()
     cases: list[tuple[str, list[str], tuple[int, int] | None]] = [
-        (FLOOR, [], None), ("--help", ["--help"], None)]
+        (f, [], None) for f in FLOORS] + [("--help", ["--help"], None)]
     for n in ns:
         for deg in degs:
             A, F, B = random_problem(n, seed=0)
@@ -291,17 +299,21 @@ def main() -> int:
         env = dict(os.environ)
         env["PYTHONPATH"] = str(src)
         envs[name] = env
+    site_dir = str(Path(np.__file__).resolve().parent.parent)  # where site finds NumPy
+    floor_cmds = {PASS_FLOOR: [sys.executable, "-c", "pass"],
+                  NOSITE_FLOOR: [sys.executable, "-S", "-c",
+                                 f"import sys; sys.path.append({site_dir!r}); import numpy"],
+                  FLOOR: [sys.executable, "-c", "import numpy"]}
     rows = []
     for label, cli_args, nd in cases:
-        cmd = ([sys.executable, "-c", "import numpy"] if label == FLOOR
-               else [sys.executable, "-m", "flexhinf", *cli_args])
+        cmd = floor_cmds.get(label) or [sys.executable, "-m", "flexhinf", *cli_args]
         row: dict = {"case": label, "args": cli_args[:1] + cli_args[2:]}
         if nd:
             row.update(n=nd[0], degree=nd[1],
                        ppr_whole_process_s=PPR_WHOLE_PROCESS.get(nd),
                        ppr_in_process_s=PPR_IN_PROCESS.get(nd))
         here = [k for k in versions
-                if k == "after" or (label != FLOOR and (
+                if k == "after" or (label not in FLOORS and (
                     args.before_cases == "all" or nd is None
                     or nd in PPR_WHOLE_PROCESS or nd in PPR_IN_PROCESS))]
         for name in here:  # warm-up (numba cache, OS file cache)
@@ -381,9 +393,12 @@ def markdown(rep: dict, versions: dict) -> str:
     if has_before:
         hdr += " before / after (wall) | before / after (CPU) |"
         sep += "---:|---:|"
+    hdr += " after - floor wall [s] | after - floor CPU [s] |"
+    sep += "---:|---:|"
     hdr += " heavy imports (after) |"
     sep += "---|"
     lines += [hdr, sep]
+    floor = next((r for r in rep["cases"] if r["case"] == FLOOR), None)
     for r in rep["cases"]:
         ppr = _f(r.get("ppr_whole_process_s"))
         if r.get("ppr_in_process_s"):
@@ -396,9 +411,15 @@ def markdown(rep: dict, versions: dict) -> str:
             for key in ("wall_ratio_before_over_after", "cpu_ratio_before_over_after"):
                 ratio = r.get(key)
                 cells.append("" if ratio is None else f"{ratio:.1f}x")
+        if floor is None or r.get("n") is None:  # (--help does not import NumPy)
+            cells += ["", ""]
+        else:
+            cells += [f"{r['after_wall_median_s'] - floor['after_wall_median_s']:+.3f}",
+                      f"{r['after_cpu_median_s'] - floor['after_cpu_median_s']:+.3f}"]
         cells.append(", ".join(r["after_heavy_imports"]) or "none")
         lines.append("| " + " | ".join(cells) + " |")
-    lines.append("")
+    lines += ["", "'after - floor': the case's median minus the median of "
+                  f"`{FLOOR.split(' (')[0]}` (both this checkout's runs, same load).", ""]
     return "\n".join(lines)
 
 

@@ -5,6 +5,10 @@ Each command group lives in its own module of this package and registers itself 
 module of the command that runs is imported (:data:`COMMANDS` holds the one-line help of
 every command for ``flexhinf --help``), and the command modules import the numerical
 packages inside their ``run`` functions, so start-up costs only what the command needs.
+A plain command line of a command of :data:`flexhinf.cli._fastargs.FAST_COMMANDS`
+(``flexhinf hji SPEC --order K ...``) is read without :mod:`argparse`
+(:mod:`flexhinf.cli._fastargs`); every other one goes to the :mod:`argparse` parser of
+:mod:`flexhinf.cli._parser`.
 
 Exit status (see :data:`EXIT_STATUS_HELP`): 0 success, 1 failure of a well-posed request,
 2 usage or input error, 130 interrupted.  Every error is reported as one
