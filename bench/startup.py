@@ -115,9 +115,12 @@ def mark(name):
     marks.append((name, w(), c()))
 import numpy as np
 mark("import numpy")
-from flexhinf.cli import build_parser
 spec, order = sys.argv[1], sys.argv[2]
-args = build_parser(("hji",)).parse_args(["hji", spec, "--order", order, "--format", "json"])
+argv = ["hji", spec, "--order", order, "--format", "json"]
+from flexhinf.cli import _command_of
+from flexhinf.cli._fastargs import fast_parse  # as flexhinf.cli.main reads a plain line
+args = fast_parse(argv, _command_of(argv))
+assert args is not None
 mark("cli import + argument parsing")
 from flexhinf.hji.solver import solve_hji
 from flexhinf.hji.spec import read_spec
@@ -322,11 +325,24 @@ def main() -> int:
                                             if cli_args else [])
         walls: dict[str, list[float]] = {k: [] for k in here}
         cpus: dict[str, list[float]] = {k: [] for k in here}
+        fw: list[float] = []
+        fc: list[float] = []
         for _ in range(args.repeat):
             for name in here:  # interleaved: both versions under the same load
                 w, c, _ = run_once(cmd, envs[name])
                 walls[name].append(w)
                 cpus[name].append(c)
+            if nd:  # the NumPy floor, interleaved too: the distance above it, same load
+                w, c, _ = run_once(floor_cmds[FLOOR], envs["after"])
+                fw.append(w)
+                fc.append(c)
+        if nd:
+            row["floor_wall_median_s"] = statistics.median(fw)
+            row["floor_cpu_median_s"] = statistics.median(fc)
+            row["after_minus_floor_wall_s"] = (statistics.median(walls["after"])
+                                               - row["floor_wall_median_s"])
+            row["after_minus_floor_cpu_s"] = (statistics.median(cpus["after"])
+                                              - row["floor_cpu_median_s"])
         for name in here:
             row[f"{name}_wall_median_s"] = statistics.median(walls[name])
             row[f"{name}_cpu_median_s"] = statistics.median(cpus[name])
@@ -376,8 +392,9 @@ def markdown(rep: dict, versions: dict) -> str:
          f"only.  ")
         + f"CPU = user + system of the process (less load-sensitive than wall).  "
         f"{'Both trees' if has_before else 'The tree is'} byte-compiled first (as "
-        f"installed).  The first row is the floor of "
-        f"the machine: a process that only imports NumPy.  "
+        f"installed).  The first three rows are the floors of the machine: the "
+        f"interpreter alone, NumPy's import without and with `site` (the last, a "
+        f"process that only imports NumPy, is what no NumPy program can beat).  "
         f"PPR: {rep['ppr_source']}; blank = not quoted in the issue."
         + ("  'before' ran " + ("every case" if rep["before_cases"] == "all"
                                  else "--help and the PPR cases") + "." if has_before else ""),
@@ -398,7 +415,6 @@ def markdown(rep: dict, versions: dict) -> str:
     hdr += " heavy imports (after) |"
     sep += "---|"
     lines += [hdr, sep]
-    floor = next((r for r in rep["cases"] if r["case"] == FLOOR), None)
     for r in rep["cases"]:
         ppr = _f(r.get("ppr_whole_process_s"))
         if r.get("ppr_in_process_s"):
@@ -411,15 +427,16 @@ def markdown(rep: dict, versions: dict) -> str:
             for key in ("wall_ratio_before_over_after", "cpu_ratio_before_over_after"):
                 ratio = r.get(key)
                 cells.append("" if ratio is None else f"{ratio:.1f}x")
-        if floor is None or r.get("n") is None:  # (--help does not import NumPy)
+        if "after_minus_floor_wall_s" not in r:  # (--help does not import NumPy)
             cells += ["", ""]
         else:
-            cells += [f"{r['after_wall_median_s'] - floor['after_wall_median_s']:+.3f}",
-                      f"{r['after_cpu_median_s'] - floor['after_cpu_median_s']:+.3f}"]
+            cells += [f"{r['after_minus_floor_wall_s']:+.3f}",
+                      f"{r['after_minus_floor_cpu_s']:+.3f}"]
         cells.append(", ".join(r["after_heavy_imports"]) or "none")
         lines.append("| " + " | ".join(cells) + " |")
     lines += ["", "'after - floor': the case's median minus the median of "
-                  f"`{FLOOR.split(' (')[0]}` (both this checkout's runs, same load).", ""]
+                  f"`{FLOOR.split(' (')[0]}` run interleaved with it (one floor process "
+                  "after each repetition of the case, so both see the same load).", ""]
     return "\n".join(lines)
 
 
