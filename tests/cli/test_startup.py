@@ -366,3 +366,26 @@ def test_hji_npz_path_creates_only_public_dataclasses(tmp_path):
     found = set(json.loads(line[3:]))
     assert found <= HJI_PATH_DATACLASSES, sorted(found - HJI_PATH_DATACLASSES)
     assert {"flexhinf.hji.solver.HJIResult", "flexhinf.linear.riccati.RiccatiResult"} <= found
+
+
+def test_fast_path_steps_aside_for_parsers_it_cannot_record(monkeypatch):
+    """A register() using what the recorder lacks (an argument group) or registering
+    several commands leaves the command to argparse, not to a wrong namespace."""
+    import types
+
+    from flexhinf.cli import _fastargs as FA
+
+    def with_group(sub):
+        p = sub.add_parser("hji")
+        p.add_argument_group("extra").add_argument("--x")
+
+    def two(sub):
+        sub.add_parser("hji")
+        sub.add_parser("hji2")
+
+    for reg in (with_group, two):
+        monkeypatch.setattr(FA, "_TABLES", {})
+        fake = types.SimpleNamespace(register=reg)
+        monkeypatch.setattr(FA, "importlib",
+                            types.SimpleNamespace(import_module=lambda name, m=fake: m))
+        assert FA.fast_parse(["hji", "p.npz", "--order", "3"], "hji") is None

@@ -78,18 +78,24 @@ class _Recorder:
         self.defaults.update(kwargs)
 
 
-_TABLES: dict[str, _Recorder] = {}
+_TABLES: dict[str, _Recorder | None] = {}
 
 
 def _table(command: str) -> _Recorder | None:
-    hit = _TABLES.get(command)
-    if hit is None:
-        mod = importlib.import_module(f"{__package__}.{FAST_COMMANDS[command]}")
-        hit = _Recorder()
+    """The recorded option table of ``command`` (None: the fast path cannot stand in for
+    its parser -- its module registers several commands, or uses what the recorder does
+    not provide, e.g. argument groups -- so argparse always parses it)."""
+    if command in _TABLES:
+        return _TABLES[command]
+    mod = importlib.import_module(f"{__package__}.{FAST_COMMANDS[command]}")
+    hit: _Recorder | None = _Recorder()
+    try:
         mod.register(hit)
-        if hit.names != [command]:  # the module registers more than this one command
-            return None
-        _TABLES[command] = hit
+    except Exception:  # noqa: BLE001 - argparse builds (or fails on) this parser itself
+        hit = None
+    if hit is not None and hit.names != [command]:
+        hit = None
+    _TABLES[command] = hit
     return hit
 
 
