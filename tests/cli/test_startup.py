@@ -389,3 +389,38 @@ def test_fast_path_steps_aside_for_parsers_it_cannot_record(monkeypatch):
         monkeypatch.setattr(FA, "importlib",
                             types.SimpleNamespace(import_module=lambda name, m=fake: m))
         assert FA.fast_parse(["hji", "p.npz", "--order", "3"], "hji") is None
+
+
+def test_gc_paused_only_for_the_imports_of_a_command_line_process(tmp_path):
+    """``python -m flexhinf hji`` (main() without argv) pauses the cyclic garbage collector
+    for the imports only: it is running again, with the imported objects frozen, when the
+    solve starts, and after a command that fails before its imports are done; main(argv)
+    (tests, scripts) leaves the collector alone."""
+    rng = np.random.default_rng(3)
+    n = 3
+    spec = tmp_path / "p.npz"
+    np.savez(spec, A=rng.standard_normal((n, n)) - 2 * np.eye(n),
+             F2=rng.standard_normal((n, n**2)) / n, B=rng.standard_normal((n, 1)),
+             Q=np.eye(n), R=np.eye(1))
+    probe = ("import contextlib, gc, io, sys\nimport flexhinf.hji.solver as S\n"
+             "orig = S.solve_hji\nseen = []\n"
+             "def spy(*a, **k):\n"
+             "    seen.append((gc.isenabled(), gc.get_freeze_count() > 0))\n"
+             "    return orig(*a, **k)\n"
+             "S.solve_hji = spy\nfrom flexhinf.cli import main\n"
+             "sys.argv = ['flexhinf'] + sys.argv[1:]\n"
+             "with contextlib.redirect_stdout(io.StringIO()):\n"
+             "    rc = main()\n"
+             "print('GC', rc, seen, gc.isenabled())")
+    base = ["hji", str(spec), "--order", "3", "--format", "json"]
+    for extra, want in (([], "GC 0 [(True, True)] True"),
+                        (["--max-terms", "-1"], "GC 2 [] True")):
+        out = subprocess.run([sys.executable, "-c", probe, *base, *extra],
+                             capture_output=True, text=True, timeout=300)
+        assert out.returncode == 0, out.stderr
+        assert out.stdout.strip().splitlines()[-1] == want
+    code = ("import contextlib, gc, io\nfrom flexhinf.cli import main\n"
+            "with contextlib.redirect_stdout(io.StringIO()):\n"
+            f"    rc = main({base!r})\n"
+            "print('GC', rc, gc.isenabled(), gc.get_freeze_count())")
+    assert _loaded_after(code)["stdout"].splitlines()[0] == "GC 0 True 0"

@@ -60,6 +60,11 @@ EXIT_STATUS_HELP = """exit status:
 Errors are reported as 'flexhinf: error: ...'; rerun with --debug to see the traceback
 of an unexpected error."""
 
+#: commands whose ``run`` calls :func:`flexhinf.cli._common.imports_done` once its imports
+#: are done: in a command-line process the cyclic garbage collector stays off until then
+#: (see :func:`main`)
+GC_AFTER_IMPORTS = frozenset({"hji"})
+
 #: longest message printed for an unexpected exception
 _MAX_UNEXPECTED = 300
 
@@ -117,9 +122,36 @@ def main(argv: Sequence[str] | None = None) -> int:
     :class:`~flexhinf.exceptions.FlexhinfError`, 2 for usage errors found by the argument
     parser, 1 for any other exception (reported in one line unless ``--debug``) and 130
     on Ctrl-C.
+
+    Called as the process's entry point (``argv`` None: the console script, ``python -m
+    flexhinf``) for a command of :data:`GC_AFTER_IMPORTS`, the cyclic garbage collector is
+    paused until the command's imports are done (:func:`flexhinf.cli._common.imports_done`
+    freezes the imported objects and resumes it): importing NumPy and the solver creates
+    tens of thousands of long-lived objects, and the collections they trigger cost about
+    10 ms of a small ``flexhinf hji`` run.  Called with ``argv`` (tests, scripts) nothing
+    about the collector changes.
     """
+    entry = argv is None
     argv = list(sys.argv[1:] if argv is None else argv)
     command = _command_of(argv)
+    import gc
+
+    from . import _common
+
+    paused = entry and command in GC_AFTER_IMPORTS and gc.isenabled()
+    if paused:
+        gc.disable()
+        _common.gc_paused = True
+    try:
+        return _main(argv, command)
+    finally:
+        if paused and _common.gc_paused:  # the command ended before imports_done
+            _common.gc_paused = False
+            gc.enable()
+
+
+def _main(argv: list[str], command: str | None) -> int:
+    """Parse ``argv`` and run the command (the body of :func:`main`)."""
     from ._fastargs import fast_parse
 
     args: Any = fast_parse(argv, command)

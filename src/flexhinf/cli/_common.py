@@ -36,6 +36,26 @@ def resolve_params(args: argparse.Namespace) -> ArmParameters:
     return params
 
 
+#: set by :func:`flexhinf.cli.main` when it paused the garbage collector for a command's
+#: imports (a command-line process only)
+gc_paused = False
+
+
+def imports_done() -> None:
+    """Called by a command of :data:`flexhinf.cli.GC_AFTER_IMPORTS` once its imports are
+    done: if :func:`flexhinf.cli.main` paused the cyclic garbage collector for them, move
+    every object alive now (modules, classes, functions: they live as long as the
+    process) to the collector's permanent generation (:func:`gc.freeze`) and resume it, so
+    that later collections do not traverse them again.  Does nothing otherwise."""
+    global gc_paused
+    if gc_paused:
+        import gc
+
+        gc_paused = False
+        gc.freeze()
+        gc.enable()
+
+
 def to_jsonable(obj: Any) -> Any:
     """Convert numpy scalars/arrays (and complex numbers) to JSON-compatible values."""
     import numpy as np

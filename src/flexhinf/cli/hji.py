@@ -10,7 +10,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Literal
 
 from ..exceptions import ArgumentError, OutputPathError, ShapeError
-from ._common import dump_json
+from ._common import dump_json, imports_done
 
 if TYPE_CHECKING:
     import argparse
@@ -199,6 +199,7 @@ def run(args: argparse.Namespace) -> int:
                             f"{args.max_terms}")
     from ..hji.spec import read_spec
 
+    imports_done()  # (resumes the garbage collector of a command-line process)
     if args.convention is not None and not args.output:
         raise ArgumentError(f"--convention {args.convention}: chooses the layout of the "
                             f"coefficients written by --output FILE; without --output nothing "
