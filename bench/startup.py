@@ -108,7 +108,8 @@ def imported(src: Path, args: list[str], env: dict) -> list[str]:
 #: instrumented whole process for --phases: the stages of ``flexhinf hji SPEC --order K
 #: --format json`` timed one after the other (wall and CPU of this process, threads included)
 PHASES_DRIVER = r"""
-import json, sys, time
+import gc, json, sys, time
+gc.disable()  # as flexhinf.cli.main does for a command-line hji run, until the imports
 w, c = time.perf_counter, time.process_time
 marks = [("start", w(), c())]
 def mark(name):
@@ -124,6 +125,8 @@ assert args is not None
 mark("cli import + argument parsing")
 from flexhinf.hji.solver import solve_hji
 from flexhinf.hji.spec import read_spec
+gc.freeze()
+gc.enable()  # (flexhinf.cli._common.imports_done)
 mark("import of the hji modules")
 loaded = read_spec(spec)
 mark("read the .npz spec")
