@@ -22,11 +22,15 @@ from __future__ import annotations
 import os
 import sys
 from collections.abc import Sequence
-from typing import TYPE_CHECKING, Any
 
 from ..exceptions import FlexhinfError
 
+#: (``typing.TYPE_CHECKING`` without importing :mod:`typing`, which ``flexhinf --help``
+#: does not otherwise need: a few ms; type checkers treat the name as true)
+TYPE_CHECKING = False
 if TYPE_CHECKING:
+    from typing import Any
+
     from ._parser import build_parser as build_parser
 
 #: modules of this package that provide commands (each defines ``register``)
@@ -127,25 +131,26 @@ def main(argv: Sequence[str] | None = None) -> int:
     flexhinf``) for a command of :data:`GC_AFTER_IMPORTS`, the cyclic garbage collector is
     paused until the command's imports are done (:func:`flexhinf.cli._common.imports_done`
     freezes the imported objects and resumes it): importing NumPy and the solver creates
-    tens of thousands of long-lived objects, and the collections they trigger cost about
-    10 ms of a small ``flexhinf hji`` run.  Called with ``argv`` (tests, scripts) nothing
-    about the collector changes.
+    tens of thousands of long-lived objects, and the collections they trigger, and those
+    of the solve that traverse them again, cost 25-50 ms of a small ``flexhinf hji`` run.
+    Called with ``argv`` (tests, scripts) nothing about the collector changes.
     """
     entry = argv is None
     argv = list(sys.argv[1:] if argv is None else argv)
     command = _command_of(argv)
     import gc
 
+    paused = entry and command in GC_AFTER_IMPORTS and gc.isenabled()
+    if not paused:
+        return _main(argv, command)
     from . import _common
 
-    paused = entry and command in GC_AFTER_IMPORTS and gc.isenabled()
-    if paused:
-        gc.disable()
-        _common.gc_paused = True
+    gc.disable()
+    _common.gc_paused = True
     try:
         return _main(argv, command)
     finally:
-        if paused and _common.gc_paused:  # the command ended before imports_done
+        if _common.gc_paused:  # the command ended before imports_done
             _common.gc_paused = False
             gc.enable()
 

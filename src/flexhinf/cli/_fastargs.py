@@ -27,7 +27,10 @@ from __future__ import annotations
 import importlib
 from collections.abc import Callable, Sequence
 from types import SimpleNamespace
-from typing import Any
+
+TYPE_CHECKING = False  # (without importing typing: see flexhinf.cli)
+if TYPE_CHECKING:
+    from typing import Any
 
 #: commands whose plain command lines are parsed here: name -> module of :mod:`flexhinf.cli`
 FAST_COMMANDS = {"hji": "hji"}
