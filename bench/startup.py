@@ -25,7 +25,10 @@ Both source trees are byte-compiled first (``python -m compileall``), as an inst
 package is: with ``PYTHONDONTWRITEBYTECODE`` set (it is on the shared machine) or a fresh
 ``git archive`` tree, every process would otherwise compile every module from source
 (tens of ms).  The floor of the machine is measured beside: ``python -c "import numpy"``
-(OpenBLAS and NumPy's own import), which no NumPy program can beat.
+(OpenBLAS and NumPy's own import), which no NumPy program can beat, with the two rows
+below it: ``python -c pass`` (the interpreter alone) and ``python -S -c "import numpy"``
+(NumPy without the ``site`` start-up; the site-packages folder put on ``sys.path`` by
+hand).  Each case's distance above the floor (its median minus the floor's) is tabled.
 
 Writes bench/results/startup.json and startup.md (bench/_common.py).
 
@@ -58,6 +61,11 @@ from hji import random_problem  # noqa: E402
 PPR_WHOLE_PROCESS = {(4, 4): 0.17, (12, 4): 0.47, (18, 4): 1.02}
 #: label of the floor row: a process that only imports NumPy
 FLOOR = "python -c 'import numpy' (floor)"
+#: the rows below the floor: an empty interpreter, and NumPy's import without ``site``
+#: (``-S``; the venv's site-packages put on ``sys.path`` by hand, as site would)
+PASS_FLOOR = "python -c pass"
+NOSITE_FLOOR = "python -S -c 'import numpy'"
+FLOORS = (PASS_FLOOR, NOSITE_FLOOR, FLOOR)
 #: PPR in-process solve quoted in issue 13 (a lower bound of its whole process)
 PPR_IN_PROCESS = {(18, 6): 478.6}
 ISSUE_SOURCE = ("issue 13 ('The HJI solver as a product'), section 'Why': PPR (Octave 7.3, "
@@ -100,19 +108,25 @@ def imported(src: Path, args: list[str], env: dict) -> list[str]:
 #: instrumented whole process for --phases: the stages of ``flexhinf hji SPEC --order K
 #: --format json`` timed one after the other (wall and CPU of this process, threads included)
 PHASES_DRIVER = r"""
-import json, sys, time
+import gc, json, sys, time
+gc.disable()  # as flexhinf.cli.main does for a command-line hji run, until the imports
 w, c = time.perf_counter, time.process_time
 marks = [("start", w(), c())]
 def mark(name):
     marks.append((name, w(), c()))
 import numpy as np
 mark("import numpy")
-from flexhinf.cli import build_parser
 spec, order = sys.argv[1], sys.argv[2]
-args = build_parser(("hji",)).parse_args(["hji", spec, "--order", order, "--format", "json"])
+argv = ["hji", spec, "--order", order, "--format", "json"]
+from flexhinf.cli import _command_of
+from flexhinf.cli._fastargs import fast_parse  # as flexhinf.cli.main reads a plain line
+args = fast_parse(argv, _command_of(argv))
+assert args is not None
 mark("cli import + argument parsing")
 from flexhinf.hji.solver import solve_hji
 from flexhinf.hji.spec import read_spec
+gc.freeze()
+gc.enable()  # (flexhinf.cli._common.imports_done)
 mark("import of the hji modules")
 loaded = read_spec(spec)
 mark("read the .npz spec")
@@ -274,7 +288,7 @@ def main() -> int:
     specs = Path(tmp.name) / "specs"
     specs.mkdir()
     cases: list[tuple[str, list[str], tuple[int, int] | None]] = [
-        (FLOOR, [], None), ("--help", ["--help"], None)]
+        (f, [], None) for f in FLOORS] + [("--help", ["--help"], None)]
     for n in ns:
         for deg in degs:
             A, F, B = random_problem(n, seed=0)
@@ -291,17 +305,21 @@ def main() -> int:
         env = dict(os.environ)
         env["PYTHONPATH"] = str(src)
         envs[name] = env
+    site_dir = str(Path(np.__file__).resolve().parent.parent)  # where site finds NumPy
+    floor_cmds = {PASS_FLOOR: [sys.executable, "-c", "pass"],
+                  NOSITE_FLOOR: [sys.executable, "-S", "-c",
+                                 f"import sys; sys.path.append({site_dir!r}); import numpy"],
+                  FLOOR: [sys.executable, "-c", "import numpy"]}
     rows = []
     for label, cli_args, nd in cases:
-        cmd = ([sys.executable, "-c", "import numpy"] if label == FLOOR
-               else [sys.executable, "-m", "flexhinf", *cli_args])
+        cmd = floor_cmds.get(label) or [sys.executable, "-m", "flexhinf", *cli_args]
         row: dict = {"case": label, "args": cli_args[:1] + cli_args[2:]}
         if nd:
             row.update(n=nd[0], degree=nd[1],
                        ppr_whole_process_s=PPR_WHOLE_PROCESS.get(nd),
                        ppr_in_process_s=PPR_IN_PROCESS.get(nd))
         here = [k for k in versions
-                if k == "after" or (label != FLOOR and (
+                if k == "after" or (label not in FLOORS and (
                     args.before_cases == "all" or nd is None
                     or nd in PPR_WHOLE_PROCESS or nd in PPR_IN_PROCESS))]
         for name in here:  # warm-up (numba cache, OS file cache)
@@ -310,11 +328,24 @@ def main() -> int:
                                             if cli_args else [])
         walls: dict[str, list[float]] = {k: [] for k in here}
         cpus: dict[str, list[float]] = {k: [] for k in here}
+        fw: list[float] = []
+        fc: list[float] = []
         for _ in range(args.repeat):
             for name in here:  # interleaved: both versions under the same load
                 w, c, _ = run_once(cmd, envs[name])
                 walls[name].append(w)
                 cpus[name].append(c)
+            if nd:  # the NumPy floor, interleaved too: the distance above it, same load
+                w, c, _ = run_once(floor_cmds[FLOOR], envs["after"])
+                fw.append(w)
+                fc.append(c)
+        if nd:
+            row["floor_wall_median_s"] = statistics.median(fw)
+            row["floor_cpu_median_s"] = statistics.median(fc)
+            row["after_minus_floor_wall_s"] = (statistics.median(walls["after"])
+                                               - row["floor_wall_median_s"])
+            row["after_minus_floor_cpu_s"] = (statistics.median(cpus["after"])
+                                              - row["floor_cpu_median_s"])
         for name in here:
             row[f"{name}_wall_median_s"] = statistics.median(walls[name])
             row[f"{name}_cpu_median_s"] = statistics.median(cpus[name])
@@ -364,8 +395,9 @@ def markdown(rep: dict, versions: dict) -> str:
          f"only.  ")
         + f"CPU = user + system of the process (less load-sensitive than wall).  "
         f"{'Both trees' if has_before else 'The tree is'} byte-compiled first (as "
-        f"installed).  The first row is the floor of "
-        f"the machine: a process that only imports NumPy.  "
+        f"installed).  The first three rows are the floors of the machine: the "
+        f"interpreter alone, NumPy's import without and with `site` (the last, a "
+        f"process that only imports NumPy, is what no NumPy program can beat).  "
         f"PPR: {rep['ppr_source']}; blank = not quoted in the issue."
         + ("  'before' ran " + ("every case" if rep["before_cases"] == "all"
                                  else "--help and the PPR cases") + "." if has_before else ""),
@@ -381,6 +413,8 @@ def markdown(rep: dict, versions: dict) -> str:
     if has_before:
         hdr += " before / after (wall) | before / after (CPU) |"
         sep += "---:|---:|"
+    hdr += " after - floor wall [s] | after - floor CPU [s] |"
+    sep += "---:|---:|"
     hdr += " heavy imports (after) |"
     sep += "---|"
     lines += [hdr, sep]
@@ -396,9 +430,16 @@ def markdown(rep: dict, versions: dict) -> str:
             for key in ("wall_ratio_before_over_after", "cpu_ratio_before_over_after"):
                 ratio = r.get(key)
                 cells.append("" if ratio is None else f"{ratio:.1f}x")
+        if "after_minus_floor_wall_s" not in r:  # (--help does not import NumPy)
+            cells += ["", ""]
+        else:
+            cells += [f"{r['after_minus_floor_wall_s']:+.3f}",
+                      f"{r['after_minus_floor_cpu_s']:+.3f}"]
         cells.append(", ".join(r["after_heavy_imports"]) or "none")
         lines.append("| " + " | ".join(cells) + " |")
-    lines.append("")
+    lines += ["", "'after - floor': the case's median minus the median of "
+                  f"`{FLOOR.split(' (')[0]}` run interleaved with it (one floor process "
+                  "after each repetition of the case, so both see the same load).", ""]
     return "\n".join(lines)
 
 

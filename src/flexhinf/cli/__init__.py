@@ -5,6 +5,10 @@ Each command group lives in its own module of this package and registers itself 
 module of the command that runs is imported (:data:`COMMANDS` holds the one-line help of
 every command for ``flexhinf --help``), and the command modules import the numerical
 packages inside their ``run`` functions, so start-up costs only what the command needs.
+A plain command line of a command of :data:`flexhinf.cli._fastargs.FAST_COMMANDS`
+(``flexhinf hji SPEC --order K ...``) is read without :mod:`argparse`
+(:mod:`flexhinf.cli._fastargs`); every other one goes to the :mod:`argparse` parser of
+:mod:`flexhinf.cli._parser`.
 
 Exit status (see :data:`EXIT_STATUS_HELP`): 0 success, 1 failure of a well-posed request,
 2 usage or input error, 130 interrupted.  Every error is reported as one
@@ -15,14 +19,19 @@ which prints the full traceback instead.
 
 from __future__ import annotations
 
-import argparse
-import importlib
 import os
 import sys
-from collections.abc import Iterable, Sequence
+from collections.abc import Sequence
 
-from .._version import __version__
 from ..exceptions import FlexhinfError
+
+#: (``typing.TYPE_CHECKING`` without importing :mod:`typing`, which ``flexhinf --help``
+#: does not otherwise need: a few ms; type checkers treat the name as true)
+TYPE_CHECKING = False
+if TYPE_CHECKING:
+    from typing import Any
+
+    from ._parser import build_parser as build_parser
 
 #: modules of this package that provide commands (each defines ``register``)
 COMMAND_MODULES = ("model", "hinf", "hji", "sweep", "reproduce", "design", "simulate")
@@ -55,6 +64,11 @@ EXIT_STATUS_HELP = """exit status:
 Errors are reported as 'flexhinf: error: ...'; rerun with --debug to see the traceback
 of an unexpected error."""
 
+#: commands whose ``run`` calls :func:`flexhinf.cli._common.imports_done` once its imports
+#: are done: in a command-line process the cyclic garbage collector stays off until then
+#: (see :func:`main`)
+GC_AFTER_IMPORTS = frozenset({"hji"})
+
 #: longest message printed for an unexpected exception
 _MAX_UNEXPECTED = 300
 
@@ -75,65 +89,15 @@ def _help_width() -> int:
     return (columns or 80) - 2
 
 
-class _HelpFormatter(argparse.HelpFormatter):
-    """:class:`argparse.HelpFormatter` with the width of :func:`_help_width`."""
+def __getattr__(name: str) -> Any:
+    """``build_parser`` and the help formatters live in :mod:`flexhinf.cli._parser`
+    (imported on first use: a command line parsed by :mod:`flexhinf.cli._fastargs` needs
+    no :mod:`argparse`)."""
+    if name in ("build_parser", "_HelpFormatter", "_RawDescriptionHelpFormatter", "_Parser"):
+        from . import _parser
 
-    def __init__(self, prog: str, indent_increment: int = 2, max_help_position: int = 24,
-                 width: int | None = None) -> None:
-        super().__init__(prog, indent_increment, max_help_position,
-                         _help_width() if width is None else width)
-
-
-class _RawDescriptionHelpFormatter(_HelpFormatter, argparse.RawDescriptionHelpFormatter):
-    """:class:`argparse.RawDescriptionHelpFormatter` with the width of :func:`_help_width`."""
-
-
-class _Parser(argparse.ArgumentParser):
-    """An :class:`argparse.ArgumentParser` whose default formatter is :class:`_HelpFormatter`
-    (the sub-command parsers are made with this class too)."""
-
-    def __init__(self, *args: object, **kwargs: object) -> None:
-        kwargs.setdefault("formatter_class", _HelpFormatter)
-        super().__init__(*args, **kwargs)  # type: ignore[arg-type]
-
-
-def build_parser(commands: Iterable[str] | None = None) -> argparse.ArgumentParser:
-    """The top-level argument parser.
-
-    ``commands``: the commands whose full parsers are built (their modules imported);
-    the others are listed with their help line only.  None (default): every command.
-    """
-    parser = _Parser(
-        prog="flexhinf",
-        description="Flexible-link manipulator models and linear / nonlinear H-infinity control.",
-        epilog=EXIT_STATUS_HELP,
-        formatter_class=_RawDescriptionHelpFormatter,
-    )
-    parser.add_argument("--version", action="version", version=f"flexhinf {__version__}")
-    parser.add_argument("--debug", action="store_true",
-                        help="on an error, print the full Python traceback")
-    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
-    wanted = set(COMMANDS) if commands is None else set(commands)
-    modules = {COMMANDS[c][0] for c in wanted if c in COMMANDS}
-    full = {c for c, (m, _) in COMMANDS.items() if m in modules}  # a module registers all
-    registered: set[str] = set()
-    for name, (module, help_text) in COMMANDS.items():
-        if name in registered:  # registered by the module of an earlier command
-            continue
-        if name not in full:
-            sub.add_parser(name, help=help_text)
-            registered.add(name)
-            continue
-        try:
-            mod = importlib.import_module(f"{__name__}.{module}")
-        except ModuleNotFoundError as exc:  # command group not built yet
-            if exc.name != f"{__name__}.{module}":
-                raise
-            continue
-        before = set(sub.choices)
-        mod.register(sub)
-        registered |= set(sub.choices) - before
-    return parser
+        return getattr(_parser, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 def _command_of(argv: Sequence[str]) -> str | None:
@@ -162,17 +126,52 @@ def main(argv: Sequence[str] | None = None) -> int:
     :class:`~flexhinf.exceptions.FlexhinfError`, 2 for usage errors found by the argument
     parser, 1 for any other exception (reported in one line unless ``--debug``) and 130
     on Ctrl-C.
+
+    Called as the process's entry point (``argv`` None: the console script, ``python -m
+    flexhinf``) for a command of :data:`GC_AFTER_IMPORTS`, the cyclic garbage collector is
+    paused until the command's imports are done (:func:`flexhinf.cli._common.imports_done`
+    freezes the imported objects and resumes it): importing NumPy and the solver creates
+    tens of thousands of long-lived objects, and the collections they trigger, and those
+    of the solve that traverse them again, cost 25-50 ms of a small ``flexhinf hji`` run.
+    Called with ``argv`` (tests, scripts) nothing about the collector changes.
     """
+    entry = argv is None
     argv = list(sys.argv[1:] if argv is None else argv)
     command = _command_of(argv)
-    parser = build_parser(() if command is None else (command,))
+    import gc
+
+    paused = entry and command in GC_AFTER_IMPORTS and gc.isenabled()
+    if not paused:
+        return _main(argv, command)
+    from . import _common
+
+    gc.disable()
+    _common.gc_paused = True
     try:
-        args = parser.parse_args(argv)
-    except SystemExit as exc:  # --help / --version (0) or a usage error (2)
-        return exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 2)
-    if not getattr(args, "func", None):
-        parser.print_help()
-        return 2
+        return _main(argv, command)
+    finally:
+        if _common.gc_paused:  # the command ended before imports_done
+            _common.gc_paused = False
+            gc.enable()
+
+
+def _main(argv: list[str], command: str | None) -> int:
+    """Parse ``argv`` and run the command (the body of :func:`main`)."""
+    from ._fastargs import fast_parse
+
+    args: Any = fast_parse(argv, command)
+    if args is None:  # anything but a plain command line of a fast command: argparse
+        from ._parser import build_parser
+
+        parser = build_parser(() if command is None else (command,),
+                              stubs=command is None)
+        try:
+            args = parser.parse_args(argv)
+        except SystemExit as exc:  # --help / --version (0) or a usage error (2)
+            return exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 2)
+        if not getattr(args, "func", None):
+            parser.print_help()
+            return 2
     debug = bool(getattr(args, "debug", False))
     try:
         return int(args.func(args) or 0)

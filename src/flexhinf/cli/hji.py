@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import argparse
 import json
 import math
 import sys
@@ -11,9 +10,11 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Literal
 
 from ..exceptions import ArgumentError, OutputPathError, ShapeError
-from ._common import dump_json
+from ._common import dump_json, imports_done
 
 if TYPE_CHECKING:
+    import argparse
+
     import numpy as np
 
     from ..series import PolyMap, Series
@@ -198,6 +199,7 @@ def run(args: argparse.Namespace) -> int:
                             f"{args.max_terms}")
     from ..hji.spec import read_spec
 
+    imports_done()  # (resumes the garbage collector of a command-line process)
     if args.convention is not None and not args.output:
         raise ArgumentError(f"--convention {args.convention}: chooses the layout of the "
                             f"coefficients written by --output FILE; without --output nothing "
