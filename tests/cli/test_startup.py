@@ -17,6 +17,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 import flexhinf
 from flexhinf.cli import COMMANDS, build_parser
@@ -424,3 +426,31 @@ def test_gc_paused_only_for_the_imports_of_a_command_line_process(tmp_path):
             f"    rc = main({base!r})\n"
             "print('GC', rc, gc.isenabled(), gc.get_freeze_count())")
     assert _loaded_after(code)["stdout"].splitlines()[0] == "GC 0 True 0"
+
+
+_TOKENS = ["hji", "--debug", "p.npz", "q.mat", "", "3", "-3", "x", "1e3", "inf", "nan",
+           "--order", "--order=2", "--ord", "--gamma", "--gamma=-1", "--format", "json",
+           "text", "xml", "--eval", "--force", "--force=1", "--max-terms", "--var",
+           "A=Amat", "--spec-convention", "ppr", "--output", "--convention", "kronecker",
+           "--export-c", "--prefix", "--measure", "m.toml", "--allow-coupling-failure",
+           "--", "-h", "--help", "-", "model"]
+
+
+@settings(max_examples=400, deadline=None)
+@given(st.lists(st.sampled_from(_TOKENS), max_size=9))
+def test_fast_parse_never_disagrees_with_argparse(argv):
+    # law (reference: argparse itself, the parser the fast path stands in for): whenever
+    # fast_parse accepts a command line, argparse accepts it too and gives the same namespace
+    from flexhinf.cli import _command_of
+    from flexhinf.cli._fastargs import fast_parse
+    from flexhinf.cli._parser import build_parser as full_parser
+
+    fast = fast_parse(argv, _command_of(argv))
+    if fast is None:
+        return
+    try:
+        ref = full_parser().parse_args(argv)
+    except SystemExit as exc:  # pragma: no cover - the failure this test exists to catch
+        raise AssertionError(f"fast path accepted {argv!r}, argparse refused it") from exc
+    assert vars(fast) == vars(ref)
+    assert fast.func is ref.func
