@@ -9,7 +9,7 @@ import platform
 import statistics
 import sys
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
 from importlib import metadata
 from pathlib import Path
 
@@ -77,3 +77,20 @@ def write_results(name: str, payload: dict, markdown: str) -> None:
     RESULTS.mkdir(parents=True, exist_ok=True)
     (RESULTS / f"{name}.json").write_text(json.dumps(payload, indent=2) + "\n")
     (RESULTS / f"{name}.md").write_text(markdown)
+
+
+def summarise_runs(row: dict, walls: dict[str, list[float]], cpus: dict[str, list[float]],
+                   names: Iterable[str]) -> None:
+    """Put the wall / CPU medians and runs of each tree in ``names`` into ``row``, and the
+    before / after ratios when a "before" tree was run (bench/startup.py, bench/matfile.py)."""
+    names = list(names)
+    for name in names:
+        row[f"{name}_wall_median_s"] = statistics.median(walls[name])
+        row[f"{name}_cpu_median_s"] = statistics.median(cpus[name])
+        row[f"{name}_wall_runs_s"] = walls[name]
+        row[f"{name}_cpu_runs_s"] = cpus[name]
+    if "before" in names:
+        row["wall_ratio_before_over_after"] = (row["before_wall_median_s"]
+                                               / row["after_wall_median_s"])
+        row["cpu_ratio_before_over_after"] = (row["before_cpu_median_s"]
+                                              / row["after_cpu_median_s"])

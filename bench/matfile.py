@@ -36,7 +36,7 @@ import numpy as np
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
 sys.path.insert(0, str(HERE))
-from _common import environment, times, write_results  # noqa: E402
+from _common import environment, summarise_runs, times, write_results  # noqa: E402
 from hji import random_problem  # noqa: E402
 from startup import extract, imported, run_once  # noqa: E402
 
@@ -82,16 +82,7 @@ def whole_process(args: argparse.Namespace, tmp: Path) -> tuple[list[dict], str 
                     w, c, _ = run_once(cmd, envs[name])
                     walls[name].append(w)
                     cpus[name].append(c)
-            for name in versions:
-                row[f"{name}_wall_median_s"] = statistics.median(walls[name])
-                row[f"{name}_cpu_median_s"] = statistics.median(cpus[name])
-                row[f"{name}_wall_runs_s"] = walls[name]
-                row[f"{name}_cpu_runs_s"] = cpus[name]
-            if "before" in versions:
-                row["wall_ratio_before_over_after"] = (row["before_wall_median_s"]
-                                                       / row["after_wall_median_s"])
-                row["cpu_ratio_before_over_after"] = (row["before_cpu_median_s"]
-                                                      / row["after_cpu_median_s"])
+            summarise_runs(row, walls, cpus, versions)
             rows.append(row)
             print(n, suffix, {k: round(v, 3) for k, v in row.items()
                               if k.endswith("median_s")}, flush=True)

@@ -54,7 +54,7 @@ import numpy as np
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
 sys.path.insert(0, str(HERE))
-from _common import environment, write_results  # noqa: E402
+from _common import environment, summarise_runs, write_results  # noqa: E402
 from hji import random_problem  # noqa: E402
 
 #: PPR whole-process seconds quoted in issue 13, (n, V degree) -> seconds
@@ -346,16 +346,7 @@ def main() -> int:
                                                - row["floor_wall_median_s"])
             row["after_minus_floor_cpu_s"] = (statistics.median(cpus["after"])
                                               - row["floor_cpu_median_s"])
-        for name in here:
-            row[f"{name}_wall_median_s"] = statistics.median(walls[name])
-            row[f"{name}_cpu_median_s"] = statistics.median(cpus[name])
-            row[f"{name}_wall_runs_s"] = walls[name]
-            row[f"{name}_cpu_runs_s"] = cpus[name]
-        if "before" in here:
-            row["wall_ratio_before_over_after"] = (row["before_wall_median_s"]
-                                                   / row["after_wall_median_s"])
-            row["cpu_ratio_before_over_after"] = (row["before_cpu_median_s"]
-                                                  / row["after_cpu_median_s"])
+        summarise_runs(row, walls, cpus, here)
         rows.append(row)
         print(label, {k: round(v, 3) for k, v in row.items()
                       if k.endswith("median_s") or k.startswith("ppr")

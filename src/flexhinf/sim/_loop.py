@@ -526,6 +526,70 @@ def _deflection(z, fl, il):
     return abs(acc)
 
 
+@njit(cache=True, inline="always")
+def run_bounds(fl, il):
+    """The run's bounds from the packed arrays: (n_plant, torque limit, divergence bound,
+    state bound, deflection bound, mass margin, stop on torque, noise sample period or 0)
+    -- shared by the integrators (this one and :mod:`flexhinf.sim._radau`)."""
+    ofp = il[O_FP]
+    ov = il[O_VALID]
+    noise_dt = fl[ov + VALID_NOISE_DT] if il[H_NOISE_KIND] != NOISE_NONE else 0.0
+    return (il[H_N_PLANT], fl[ofp + FP_TORQUE_LIMIT], fl[ofp + FP_DIVERGENCE_BOUND],
+            fl[ofp + FP_STATE_BOUND], fl[ov + VALID_DEFLECTION], fl[ov + VALID_MASS_MARGIN],
+            il[H_TORQUE_MODE] == TORQUE_STOP, noise_dt)
+
+
+@njit(cache=True, inline="always")
+def start_checks(dmin, margin, peak, defl_bound, u_raw, umax, stop_on_torque):
+    """(status, reason) of the initial state: outside validity (mass matrix, deflection),
+    the torque limit in stop mode, or (STATUS_END, REASON_NONE) to go on."""
+    if dmin <= margin:
+        return STATUS_INVALID, REASON_MASS
+    if peak > defl_bound:
+        return STATUS_INVALID, REASON_DEFLECTION
+    if abs(u_raw) > umax and stop_on_torque:
+        return STATUS_LIMIT, REASON_TORQUE
+    return STATUS_END, REASON_NONE
+
+
+@njit(cache=True, inline="always")
+def step_checks(z, n, u_raw, umax, stop_on_torque, dfl, div_bound, defl_bound, state_bound):
+    """Checks after an accepted step, in this order: torque limit (stop mode), divergence of
+    the whole state, tip deflection, plant-state bound.  Returns (status, reason,
+    saturated); status STATUS_END means go on."""
+    saturated = abs(u_raw) > umax
+    if saturated and stop_on_torque:
+        return STATUS_LIMIT, REASON_TORQUE, saturated
+    big = 0.0
+    xb = 0.0
+    for i in range(z.shape[0]):
+        big = max(big, abs(z[i]))
+        if i < n:
+            xb = max(xb, abs(z[i]))
+    if big > div_bound:
+        return STATUS_DIVERGED, REASON_BOUND, saturated
+    if dfl > defl_bound:
+        return STATUS_INVALID, REASON_DEFLECTION, saturated
+    if xb > state_bound:
+        return STATUS_LIMIT, REASON_STATE, saturated
+    return STATUS_END, REASON_NONE, saturated
+
+
+@njit(cache=True, inline="always")
+def store_info(info, kk, st, rs, no, te, ns, nr, nf, nsat, pk, dm):
+    """Row ``kk`` of a batch's ``info`` array (see :func:`integrate_batch`)."""
+    info[kk, 0] = st
+    info[kk, 1] = rs
+    info[kk, 2] = no
+    info[kk, 3] = te
+    info[kk, 4] = ns
+    info[kk, 5] = nr
+    info[kk, 6] = nf
+    info[kk, 7] = nsat
+    info[kk, 8] = pk
+    info[kk, 9] = dm
+
+
 @njit(cache=True)
 def integrate(fl, il, consts, z0, t0, tf, t_out, rtol, atol, h_max, max_steps, scale, Z, U,
               R):
@@ -534,17 +598,9 @@ def integrate(fl, il, consts, z0, t0, tf, t_out, rtol, atol, h_max, max_steps, s
     Returns (status, reason, n_out_filled, t_end, z_end, n_steps, n_rejected, n_rhs,
     n_torque_saturated_steps, peak_deflection, min_mass_denominator).
     """
-    n = il[H_N_PLANT]
+    (n, umax, div_bound, state_bound, defl_bound, margin, stop_on_torque,
+     noise_dt) = run_bounds(fl, il)
     nz = z0.shape[0]
-    ofp = il[O_FP]
-    umax = fl[ofp + FP_TORQUE_LIMIT]
-    div_bound = fl[ofp + FP_DIVERGENCE_BOUND]
-    state_bound = fl[ofp + FP_STATE_BOUND]
-    ov = il[O_VALID]
-    defl_bound = fl[ov + VALID_DEFLECTION]
-    margin = fl[ov + VALID_MASS_MARGIN]
-    stop_on_torque = il[H_TORQUE_MODE] == TORQUE_STOP
-    noise_dt = fl[ov + VALID_NOISE_DT] if il[H_NOISE_KIND] != NOISE_NONE else 0.0
     h_free = 0.0
     wk = np.zeros(work_size(il))
     idn = wk.shape[0] - 1
@@ -567,14 +623,9 @@ def integrate(fl, il, consts, z0, t0, tf, t_out, rtol, atol, h_max, max_steps, s
         U[io] = u
         R[io] = r
         io += 1
-    status = STATUS_END
-    reason = REASON_NONE
-    if dmin <= margin:
-        return STATUS_INVALID, REASON_MASS, io, t, z, 0, 0, nrhs, 0, peak, dmin
-    if peak > defl_bound:
-        return STATUS_INVALID, REASON_DEFLECTION, io, t, z, 0, 0, nrhs, 0, peak, dmin
-    if abs(u_raw) > umax and stop_on_torque:
-        return STATUS_LIMIT, REASON_TORQUE, io, t, z, 0, 0, nrhs, 0, peak, dmin
+    status, reason = start_checks(dmin, margin, peak, defl_bound, u_raw, umax, stop_on_torque)
+    if status != STATUS_END:
+        return status, reason, io, t, z, 0, 0, nrhs, 0, peak, dmin
     span = tf - t0
     if span <= 0.0:
         return status, reason, io, t, z, 0, 0, nrhs, 0, peak, dmin
@@ -682,29 +733,11 @@ def integrate(fl, il, consts, z0, t0, tf, t_out, rtol, atol, h_max, max_steps, s
         dfl = _deflection(z, fl, il)
         if dfl > peak:
             peak = dfl
-        if abs(u_raw) > umax:
+        status, reason, saturated = step_checks(z, n, u_raw, umax, stop_on_torque, dfl,
+                                                div_bound, defl_bound, state_bound)
+        if saturated:
             nsat += 1
-            if stop_on_torque:
-                status = STATUS_LIMIT
-                reason = REASON_TORQUE
-                break
-        big = 0.0
-        xb = 0.0
-        for i in range(nz):
-            big = max(big, abs(z[i]))
-            if i < n:
-                xb = max(xb, abs(z[i]))
-        if big > div_bound:
-            status = STATUS_DIVERGED
-            reason = REASON_BOUND
-            break
-        if dfl > defl_bound:
-            status = STATUS_INVALID
-            reason = REASON_DEFLECTION
-            break
-        if xb > state_bound:
-            status = STATUS_LIMIT
-            reason = REASON_STATE
+        if status != STATUS_END:
             break
         # PI step-size control (Hairer's DOPRI5, beta = 0.04): fewer rejections when the
         # step is limited by stability (the fast deflection modes) rather than accuracy
@@ -736,16 +769,7 @@ def integrate_batch(fl, il, consts, Z0, t0, tf, t_out, rtol, atol, h_max, max_st
         st, rs, no, te, ze, ns, nr, nf, nsat, pk, dm = integrate(
             fl, il, consts, Z0[kk], t0, tf, t_out, rtol, atol, h_max, max_steps, scales[kk],
             ZO[kk], UO[kk], RO[kk])
-        info[kk, 0] = st
-        info[kk, 1] = rs
-        info[kk, 2] = no
-        info[kk, 3] = te
-        info[kk, 4] = ns
-        info[kk, 5] = nr
-        info[kk, 6] = nf
-        info[kk, 7] = nsat
-        info[kk, 8] = pk
-        info[kk, 9] = dm
+        store_info(info, kk, st, rs, no, te, ns, nr, nf, nsat, pk, dm)
         z_end[kk, :] = ze
 
 

@@ -48,41 +48,24 @@ import numpy as np
 from numba import njit, prange
 
 from ._loop import (
-    REASON_BOUND,
-    REASON_DEFLECTION,
     REASON_MASS,
     REASON_MAX_STEPS,
-    REASON_NONE,
     REASON_NONFINITE,
-    REASON_STATE,
     REASON_STEP_UNDERFLOW,
-    REASON_TORQUE,
     STATUS_DIVERGED,
     STATUS_END,
     STATUS_FAILED,
     STATUS_INVALID,
-    STATUS_LIMIT,
     _deflection,
     _initial_step,
     _rms_norm,
     loop_eval,
     make_consts,
+    run_bounds,
+    start_checks,
+    step_checks,
+    store_info,
     work_size,
-)
-from ._protocol import (
-    FP_DIVERGENCE_BOUND,
-    FP_STATE_BOUND,
-    FP_TORQUE_LIMIT,
-    H_N_PLANT,
-    H_NOISE_KIND,
-    H_TORQUE_MODE,
-    NOISE_NONE,
-    O_FP,
-    O_VALID,
-    TORQUE_STOP,
-    VALID_DEFLECTION,
-    VALID_MASS_MARGIN,
-    VALID_NOISE_DT,
 )
 
 EPS = float(np.finfo(np.float64).eps)
@@ -299,17 +282,9 @@ def integrate_radau(fl, il, consts, z0, t0, tf, t_out, rtol, atol, h_max, max_st
     finite differences, dense output); n_lu counts factorisations of the (real, complex)
     pair of iteration matrices.
     """
-    n = il[H_N_PLANT]
+    (n, umax, div_bound, state_bound, defl_bound, margin, stop_on_torque,
+     noise_dt) = run_bounds(fl, il)
     nz = z0.shape[0]
-    ofp = il[O_FP]
-    umax = fl[ofp + FP_TORQUE_LIMIT]
-    div_bound = fl[ofp + FP_DIVERGENCE_BOUND]
-    state_bound = fl[ofp + FP_STATE_BOUND]
-    ov = il[O_VALID]
-    defl_bound = fl[ov + VALID_DEFLECTION]
-    margin = fl[ov + VALID_MASS_MARGIN]
-    stop_on_torque = il[H_TORQUE_MODE] == TORQUE_STOP
-    noise_dt = fl[ov + VALID_NOISE_DT] if il[H_NOISE_KIND] != NOISE_NONE else 0.0
     h_free = 0.0
     wk = np.zeros(work_size(il))
     idn = wk.shape[0] - 1
@@ -351,14 +326,9 @@ def integrate_radau(fl, il, consts, z0, t0, tf, t_out, rtol, atol, h_max, max_st
         U[io] = u
         R[io] = r
         io += 1
-    status = STATUS_END
-    reason = REASON_NONE
-    if dmin <= margin:
-        return STATUS_INVALID, REASON_MASS, io, t, z, 0, 0, nrhs, 0, peak, dmin, 0, 0
-    if peak > defl_bound:
-        return STATUS_INVALID, REASON_DEFLECTION, io, t, z, 0, 0, nrhs, 0, peak, dmin, 0, 0
-    if abs(u_raw) > umax and stop_on_torque:
-        return STATUS_LIMIT, REASON_TORQUE, io, t, z, 0, 0, nrhs, 0, peak, dmin, 0, 0
+    status, reason = start_checks(dmin, margin, peak, defl_bound, u_raw, umax, stop_on_torque)
+    if status != STATUS_END:
+        return status, reason, io, t, z, 0, 0, nrhs, 0, peak, dmin, 0, 0
     span = tf - t0
     if span <= 0.0:
         return status, reason, io, t, z, 0, 0, nrhs, 0, peak, dmin, 0, 0
@@ -548,29 +518,11 @@ def integrate_radau(fl, il, consts, z0, t0, tf, t_out, rtol, atol, h_max, max_st
         dfl = _deflection(z, fl, il)
         if dfl > peak:
             peak = dfl
-        if abs(u_raw) > umax:
+        status, reason, saturated = step_checks(z, n, u_raw, umax, stop_on_torque, dfl,
+                                                div_bound, defl_bound, state_bound)
+        if saturated:
             nsat += 1
-            if stop_on_torque:
-                status = STATUS_LIMIT
-                reason = REASON_TORQUE
-                break
-        big = 0.0
-        xb = 0.0
-        for i in range(nz):
-            big = max(big, abs(z[i]))
-            if i < n:
-                xb = max(xb, abs(z[i]))
-        if big > div_bound:
-            status = STATUS_DIVERGED
-            reason = REASON_BOUND
-            break
-        if dfl > defl_bound:
-            status = STATUS_INVALID
-            reason = REASON_DEFLECTION
-            break
-        if xb > state_bound:
-            status = STATUS_LIMIT
-            reason = REASON_STATE
+        if status != STATUS_END:
             break
         h = min(max(h * factor, h_free), h_max)  # after a step cut at a noise sample time,
         h_free = 0.0                              # resume with the step size proposed before
@@ -587,14 +539,5 @@ def integrate_radau_batch(fl, il, consts, Z0, t0, tf, t_out, rtol, atol, h_max, 
         st, rs, no, te, ze, ns, nr, nf, nsat, pk, dm, _nj, _nl = integrate_radau(
             fl, il, consts, Z0[kk], t0, tf, t_out, rtol, atol, h_max, max_steps, scales[kk],
             ZO[kk], UO[kk], RO[kk])
-        info[kk, 0] = st
-        info[kk, 1] = rs
-        info[kk, 2] = no
-        info[kk, 3] = te
-        info[kk, 4] = ns
-        info[kk, 5] = nr
-        info[kk, 6] = nf
-        info[kk, 7] = nsat
-        info[kk, 8] = pk
-        info[kk, 9] = dm
+        store_info(info, kk, st, rs, no, te, ns, nr, nf, nsat, pk, dm)
         z_end[kk, :] = ze
