@@ -527,6 +527,32 @@ def _deflection(z, fl, il):
 
 
 @njit(cache=True, inline="always")
+def fill_start(t0, z, u, r, t_out, Z, U, R):
+    """Store the initial state at the output times that are t0 (to rounding); returns the
+    number of output rows filled."""
+    io = 0
+    while io < t_out.shape[0] and t_out[io] <= t0 + 1e-14 * max(1.0, abs(t0)):
+        Z[io, :] = z
+        U[io] = u
+        R[io] = r
+        io += 1
+    return io
+
+
+@njit(cache=True, inline="always")
+def cut_at_noise_sample(t, h, tf, noise_dt):
+    """Step size not crossing the next noise sample time (the noise is continuous with a
+    kink there, and a step across it would be rejected by the error test): (h, h_free),
+    h_free the step proposed before the cut (to resume with), 0 when not cut."""
+    if noise_dt > 0.0:
+        kn = math.floor(t / noise_dt * (1.0 + 1e-12) + 1e-9) + 1.0
+        t_kink = kn * noise_dt
+        if t_kink < tf and t + h > t_kink:
+            return t_kink - t, h
+    return h, 0.0
+
+
+@njit(cache=True, inline="always")
 def run_bounds(fl, il):
     """The run's bounds from the packed arrays: (n_plant, torque limit, divergence bound,
     state bound, deflection bound, mass margin, stop on torque, noise sample period or 0)
@@ -612,17 +638,12 @@ def integrate(fl, il, consts, z0, t0, tf, t_out, rtol, atol, h_max, max_steps, s
     err = np.empty(nz)
     t = t0
     n_out = t_out.shape[0]
-    io = 0
     nrhs = 1
     nsat = 0
     u, u_raw, r = loop_eval(t, z, fl, il, cw, scale, k[0], wk)
     dmin = wk[idn]
     peak = _deflection(z, fl, il)
-    while io < n_out and t_out[io] <= t0 + 1e-14 * max(1.0, abs(t0)):
-        Z[io, :] = z
-        U[io] = u
-        R[io] = r
-        io += 1
+    io = fill_start(t0, z, u, r, t_out, Z, U, R)
     status, reason = start_checks(dmin, margin, peak, defl_bound, u_raw, umax, stop_on_torque)
     if status != STATUS_END:
         return status, reason, io, t, z, 0, 0, nrhs, 0, peak, dmin
@@ -652,14 +673,9 @@ def integrate(fl, il, consts, z0, t0, tf, t_out, rtol, atol, h_max, max_steps, s
             break
         if t + h > tf:
             h = tf - t
-        if noise_dt > 0.0:
-            # do not step across a noise sample time: the noise is continuous with a kink
-            # there, and a step across it would be rejected by the error test
-            kn = math.floor(t / noise_dt * (1.0 + 1e-12) + 1e-9) + 1.0
-            t_kink = kn * noise_dt
-            if t_kink < tf and t + h > t_kink:
-                h_free = h
-                h = t_kink - t
+        h, cut_from = cut_at_noise_sample(t, h, tf, noise_dt)
+        if cut_from > 0.0:
+            h_free = cut_from
         dtry = np.inf
         for st in range(1, 6):
             for i in range(nz):

@@ -59,6 +59,8 @@ from ._loop import (
     _deflection,
     _initial_step,
     _rms_norm,
+    cut_at_noise_sample,
+    fill_start,
     loop_eval,
     make_consts,
     run_bounds,
@@ -313,7 +315,6 @@ def integrate_radau(fl, il, consts, z0, t0, tf, t_out, rtol, atol, h_max, max_st
     pivc = np.zeros(nz, dtype=np.int64)
     t = t0
     n_out = t_out.shape[0]
-    io = 0
     nrhs = 1
     nsat = 0
     njac = 0
@@ -321,11 +322,7 @@ def integrate_radau(fl, il, consts, z0, t0, tf, t_out, rtol, atol, h_max, max_st
     u, u_raw, r = loop_eval(t, z, fl, il, cw, scale, f, wk)
     dmin = wk[idn]
     peak = _deflection(z, fl, il)
-    while io < n_out and t_out[io] <= t0 + 1e-14 * max(1.0, abs(t0)):
-        Z[io, :] = z
-        U[io] = u
-        R[io] = r
-        io += 1
+    io = fill_start(t0, z, u, r, t_out, Z, U, R)
     status, reason = start_checks(dmin, margin, peak, defl_bound, u_raw, umax, stop_on_torque)
     if status != STATUS_END:
         return status, reason, io, t, z, 0, 0, nrhs, 0, peak, dmin, 0, 0
@@ -372,13 +369,9 @@ def integrate_radau(fl, il, consts, z0, t0, tf, t_out, rtol, atol, h_max, max_st
             break
         if t + h > tf:
             h = tf - t
-        if noise_dt > 0.0:
-            # do not step across a noise sample time (see _loop.integrate)
-            kn = math.floor(t / noise_dt * (1.0 + 1e-12) + 1e-9) + 1.0
-            t_kink = kn * noise_dt
-            if t_kink < tf and t + h > t_kink:
-                h_free = h
-                h = t_kink - t
+        h, cut_from = cut_at_noise_sample(t, h, tf, noise_dt)
+        if cut_from > 0.0:
+            h_free = cut_from
         # starting value: the last step's collocation polynomial, extrapolated
         if have_poly:
             for s in range(3):
