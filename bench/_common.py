@@ -94,3 +94,13 @@ def summarise_runs(row: dict, walls: dict[str, list[float]], cpus: dict[str, lis
                                                / row["after_wall_median_s"])
         row["cpu_ratio_before_over_after"] = (row["before_cpu_median_s"]
                                               / row["after_cpu_median_s"])
+
+
+def run_header(env: dict) -> list[str]:
+    """The Command / Date / Machine / Python lines that head a result file (the last without
+    its Markdown line break), from :func:`environment` plus the load average at the end."""
+    return [f"Command: `{env['command']}`  ", f"Date: {env['date']}  ",
+            f"Machine: {env['cpu']}, {env['cpus']} cores (shared; load average "
+            f"{env['load_average_at_start']} at start, {env['load_average_at_end']} at end)  ",
+            f"Python {env['python']}; "
+            + ", ".join(f"{k} {v}" for k, v in env["packages"].items())]

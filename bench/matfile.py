@@ -36,7 +36,7 @@ import numpy as np
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
 sys.path.insert(0, str(HERE))
-from _common import environment, summarise_runs, times, write_results  # noqa: E402
+from _common import environment, run_header, summarise_runs, times, write_results  # noqa: E402
 from hji import random_problem  # noqa: E402
 from startup import extract, imported, run_once  # noqa: E402
 
@@ -132,11 +132,7 @@ def markdown(rep: dict) -> str:
     env = rep["environment"]
     has_before = rep["before_revision"] is not None
     lines = ["# `.mat` specs without scipy.io: whole-process `flexhinf hji` and read times", "",
-             f"Command: `{env['command']}`  ", f"Date: {env['date']}  ",
-             f"Machine: {env['cpu']}, {env['cpus']} cores (shared; load average "
-             f"{env['load_average_at_start']} at start, {env['load_average_at_end']} at end)  ",
-             f"Python {env['python']}; "
-             + ", ".join(f"{k} {v}" for k, v in env["packages"].items()), "",
+             *run_header(env), "",
              "## Whole process: `python -m flexhinf hji SPEC --order 3 --format json`", "",
              f"Median of {rep['repeat']} runs after one warm-up, "
              + (f"'before' = revision {rep['before_revision']} (`.mat` through scipy.io), "

@@ -68,7 +68,7 @@ import numpy as np
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
 sys.path.insert(0, str(HERE))
-from _common import environment, write_results  # noqa: E402
+from _common import environment, run_header, write_results  # noqa: E402
 from hji import random_problem  # noqa: E402
 
 #: PPR figures quoted in issue 13 ("Why"), (n, V degree) -> seconds
@@ -458,13 +458,10 @@ def markdown(rep: dict) -> str:
     env = rep["environment"]
     oc = env["octave"]
     base = rep["baseline"]
+    header = run_header(env)
     lines = [
         "# PPR (Octave) side by side with flexhinf: whole processes and in-process solves", "",
-        f"Command: `{env['command']}`  ", f"Date: {env['date']}  ",
-        f"Machine: {env['cpu']}, {env['cpus']} cores (shared; load average "
-        f"{env['load_average_at_start']} at start, {env['load_average_at_end']} at end)  ",
-        f"Python {env['python']}; " + ", ".join(f"{k} {v}" for k, v in env["packages"].items())
-        + "  ",
+        *header[:-1], header[-1] + "  ",
         f"Octave {oc['octave']} (`{env['octave_path']}`), control package {oc['control']}, "
         f"BLAS: {oc['blas']}; {oc['lapack']}  ",
         "Baseline: " + "; ".join(

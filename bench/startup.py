@@ -54,7 +54,7 @@ import numpy as np
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
 sys.path.insert(0, str(HERE))
-from _common import environment, summarise_runs, write_results  # noqa: E402
+from _common import environment, run_header, summarise_runs, write_results  # noqa: E402
 from hji import random_problem  # noqa: E402
 
 #: PPR whole-process seconds quoted in issue 13, (n, V degree) -> seconds
@@ -224,11 +224,7 @@ def phases(args: argparse.Namespace) -> int:
 def phases_markdown(rep: dict) -> str:
     env = rep["environment"]
     lines = ["# Start-up: where the time of a whole-process `flexhinf hji` goes", "",
-             f"Command: `{env['command']}`  ", f"Date: {env['date']}  ",
-             f"Machine: {env['cpu']}, {env['cpus']} cores (shared; load average "
-             f"{env['load_average_at_start']} at start, {env['load_average_at_end']} at end)  ",
-             f"Python {env['python']}; "
-             + ", ".join(f"{k} {v}" for k, v in env["packages"].items()), "",
+             *run_header(env), "",
              f"{rep['notes']}.  Median of {rep['repeat']} runs; seconds, wall / CPU.", ""]
     names = list(rep["cases"][0]["stages"])
     lines.append("| stage | " + " | ".join(f"n={r['n']}, V degree {r['degree']}"
@@ -374,11 +370,7 @@ def markdown(rep: dict, versions: dict) -> str:
     has_before = "before" in versions
     lines = [
         "# Start-up: whole-process `flexhinf` times", "",
-        f"Command: `{env['command']}`  ", f"Date: {env['date']}  ",
-        f"Machine: {env['cpu']}, {env['cpus']} cores (shared; load average "
-        f"{env['load_average_at_start']} at start, {env['load_average_at_end']} at end)  ",
-        f"Python {env['python']}; " + ", ".join(f"{k} {v}" for k, v in env["packages"].items()),
-        "",
+        *run_header(env), "",
         (f"Median of {rep['repeat']} whole processes each (warm caches; before / after "
          f"interleaved).  'before' = revision {rep['before_revision']}, 'after' = this "
          f"checkout.  " if has_before else

@@ -348,13 +348,19 @@ HJI_PATH_DATACLASSES = {
 }
 
 
-def test_hji_npz_path_creates_only_public_dataclasses(tmp_path):
-    rng = np.random.default_rng(2)
+def _small_spec(tmp_path, *, seed):
+    """A random n = 3 quadratic-drift HJB spec (stable A) as ``tmp_path / "p.npz"``."""
+    rng = np.random.default_rng(seed)
     n = 3
     spec = tmp_path / "p.npz"
     np.savez(spec, A=rng.standard_normal((n, n)) - 2 * np.eye(n),
              F2=rng.standard_normal((n, n**2)) / n, B=rng.standard_normal((n, 1)),
              Q=np.eye(n), R=np.eye(1))
+    return spec
+
+
+def test_hji_npz_path_creates_only_public_dataclasses(tmp_path):
+    spec = _small_spec(tmp_path, seed=2)
     code = ("import contextlib, dataclasses, io, json, sys\nfrom flexhinf.cli import main\n"
             "with contextlib.redirect_stdout(io.StringIO()):\n"
             f"    assert main(['hji', {str(spec)!r}, '--order', '3', '--format', 'json']) == 0\n"
@@ -398,12 +404,7 @@ def test_gc_paused_only_for_the_imports_of_a_command_line_process(tmp_path):
     for the imports only: it is running again, with the imported objects frozen, when the
     solve starts, and after a command that fails before its imports are done; main(argv)
     (tests, scripts) leaves the collector alone."""
-    rng = np.random.default_rng(3)
-    n = 3
-    spec = tmp_path / "p.npz"
-    np.savez(spec, A=rng.standard_normal((n, n)) - 2 * np.eye(n),
-             F2=rng.standard_normal((n, n**2)) / n, B=rng.standard_normal((n, 1)),
-             Q=np.eye(n), R=np.eye(1))
+    spec = _small_spec(tmp_path, seed=3)
     probe = ("import contextlib, gc, io, sys\nimport flexhinf.hji.solver as S\n"
              "orig = S.solve_hji\nseen = []\n"
              "def spy(*a, **k):\n"
